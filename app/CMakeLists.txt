@@ -1,0 +1,1 @@
+# The flagella application (added with the IB coupling).

@@ -1,0 +1,7 @@
+add_library(flagella_core
+  grid.cpp
+)
+target_include_directories(flagella_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(flagella_core PUBLIC
+  PkgConfig::PETSC PkgConfig::HDF5 MPI::MPI_CXX MPI::MPI_C Eigen3::Eigen
+  VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOParallelXML)

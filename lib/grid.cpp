@@ -1,0 +1,232 @@
+// Periodic MAC grid and its second-order difference operators (DESIGN.md section 2).
+#include "grid.hpp"
+
+#include <cmath>
+
+namespace flagella {
+
+namespace {
+
+// Unit offsets along each direction, in (i, j, k) order.
+constexpr PetscInt unit[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+
+// Loops over the owned (i, j, k) of the grid.
+template <class Body> void ForOwned(const Grid &grid, Body body) {
+  for (PetscInt k = grid.start[2]; k < grid.start[2] + grid.size[2]; ++k)
+    for (PetscInt j = grid.start[1]; j < grid.start[1] + grid.size[1]; ++j)
+      for (PetscInt i = grid.start[0]; i < grid.start[0] + grid.size[0]; ++i) body(i, j, k);
+}
+
+// Ghost-updates a global Vec of `dm` into a fresh local Vec.
+PetscErrorCode GetGhosted(DM dm, Vec global, Vec *local) {
+  PetscFunctionBeginUser;
+  PetscCall(DMGetLocalVector(dm, local));
+  PetscCall(DMGlobalToLocalBegin(dm, global, INSERT_VALUES, *local));
+  PetscCall(DMGlobalToLocalEnd(dm, global, INSERT_VALUES, *local));
+  PetscFunctionReturn(0);
+}
+
+} // namespace
+
+PetscErrorCode GridCreate(MPI_Comm comm, std::array<PetscInt, 3> n, std::array<PetscReal, 3> length,
+                          Grid &grid) {
+  PetscFunctionBeginUser;
+  for (int d = 0; d < 3; ++d) {
+    PetscCheck(n[d] >= 4, comm, PETSC_ERR_ARG_OUTOFRANGE,
+               "-grid_n: need at least 4 cells per direction, got %" PetscInt_FMT
+               " in direction %d",
+               n[d], d);
+    PetscCheck(length[d] > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+               "-domain_length: must be positive, got %g in direction %d", (double)length[d], d);
+  }
+  const PetscReal h = length[0] / n[0];
+  for (int d = 1; d < 3; ++d)
+    PetscCheck(std::abs(length[d] / n[d] - h) <= 1e-12 * h, comm, PETSC_ERR_ARG_INCOMP,
+               "-grid_n / -domain_length: the grid spacing must be the same in every direction "
+               "(the delta function width is a multiple of one h); got h = %g in x but %g in "
+               "direction %d",
+               (double)h, (double)(length[d] / n[d]), d);
+  grid.comm = comm;
+  grid.n = n;
+  grid.length = length;
+  grid.h = h;
+  PetscCall(DMDACreate3d(comm, DM_BOUNDARY_PERIODIC, DM_BOUNDARY_PERIODIC, DM_BOUNDARY_PERIODIC,
+                         DMDA_STENCIL_STAR, n[0], n[1], n[2], PETSC_DECIDE, PETSC_DECIDE,
+                         PETSC_DECIDE, 1, 1, nullptr, nullptr, nullptr, &grid.cell));
+  PetscCall(DMSetUp(grid.cell));
+  PetscCall(DMDASetUniformCoordinates(grid.cell, 0, length[0], 0, length[1], 0, length[2]));
+  PetscCall(DMDACreateCompatibleDMDA(grid.cell, 3, &grid.vec));
+  PetscCall(DMDAGetCorners(grid.cell, &grid.start[0], &grid.start[1], &grid.start[2], &grid.size[0],
+                           &grid.size[1], &grid.size[2]));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode GridCreateFromOptions(MPI_Comm comm, const char *prefix, Grid &grid) {
+  PetscInt n[3] = {128, 128, 128}, nn = 3;
+  PetscReal length[3] = {10, 10, 10};
+  PetscInt nl = 3;
+  PetscBool set_n = PETSC_FALSE, set_l = PETSC_FALSE;
+
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, prefix, "Periodic fluid grid", "Grid");
+  PetscCall(PetscOptionsIntArray("-grid_n", "Cells per direction: N or Nx,Ny,Nz", "GridCreate", n,
+                                 &nn, &set_n));
+  PetscCall(PetscOptionsRealArray("-domain_length", "Periodic box edge (um): L or Lx,Ly,Lz",
+                                  "GridCreate", length, &nl, &set_l));
+  PetscOptionsEnd();
+  PetscCheck(!set_n || nn == 1 || nn == 3, comm, PETSC_ERR_ARG_SIZ,
+             "-grid_n: give 1 or 3 values, got %" PetscInt_FMT, nn);
+  PetscCheck(!set_l || nl == 1 || nl == 3, comm, PETSC_ERR_ARG_SIZ,
+             "-domain_length: give 1 or 3 values, got %" PetscInt_FMT, nl);
+  if (set_n && nn == 1) n[1] = n[2] = n[0];
+  if (set_l && nl == 1) length[1] = length[2] = length[0];
+  PetscCall(GridCreate(comm, {n[0], n[1], n[2]}, {length[0], length[1], length[2]}, grid));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode GridDestroy(Grid &grid) {
+  PetscFunctionBeginUser;
+  PetscCall(DMDestroy(&grid.vec));
+  PetscCall(DMDestroy(&grid.cell));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ApplyGradient(const Grid &grid, Vec p, Vec gp) {
+  Vec pl;
+  const PetscScalar ***a;
+  PetscScalar ****g;
+  const PetscReal ih = 1 / grid.h;
+
+  PetscFunctionBeginUser;
+  PetscCall(GetGhosted(grid.cell, p, &pl));
+  PetscCall(DMDAVecGetArrayRead(grid.cell, pl, &a));
+  PetscCall(DMDAVecGetArrayDOF(grid.vec, gp, &g));
+  ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {
+    for (int d = 0; d < 3; ++d)
+      g[k][j][i][d] = (a[k][j][i] - a[k - unit[d][2]][j - unit[d][1]][i - unit[d][0]]) * ih;
+  });
+  PetscCall(DMDAVecRestoreArrayDOF(grid.vec, gp, &g));
+  PetscCall(DMDAVecRestoreArrayRead(grid.cell, pl, &a));
+  PetscCall(DMRestoreLocalVector(grid.cell, &pl));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ApplyDivergence(const Grid &grid, Vec u, Vec du) {
+  Vec ul;
+  const PetscScalar ****a;
+  PetscScalar ***out;
+  const PetscReal ih = 1 / grid.h;
+
+  PetscFunctionBeginUser;
+  PetscCall(GetGhosted(grid.vec, u, &ul));
+  PetscCall(DMDAVecGetArrayDOFRead(grid.vec, ul, &a));
+  PetscCall(DMDAVecGetArray(grid.cell, du, &out));
+  ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {
+    PetscScalar s = 0;
+    for (int d = 0; d < 3; ++d)
+      s += a[k + unit[d][2]][j + unit[d][1]][i + unit[d][0]][d] - a[k][j][i][d];
+    out[k][j][i] = s * ih;
+  });
+  PetscCall(DMDAVecRestoreArray(grid.cell, du, &out));
+  PetscCall(DMDAVecRestoreArrayDOFRead(grid.vec, ul, &a));
+  PetscCall(DMRestoreLocalVector(grid.vec, &ul));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ApplyLaplacian(const Grid &grid, Vec p, Vec lp) {
+  Vec pl;
+  const PetscScalar ***a;
+  PetscScalar ***out;
+  const PetscReal ih2 = 1 / (grid.h * grid.h);
+
+  PetscFunctionBeginUser;
+  PetscCall(GetGhosted(grid.cell, p, &pl));
+  PetscCall(DMDAVecGetArrayRead(grid.cell, pl, &a));
+  PetscCall(DMDAVecGetArray(grid.cell, lp, &out));
+  ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {
+    out[k][j][i] = (a[k][j][i - 1] + a[k][j][i + 1] + a[k][j - 1][i] + a[k][j + 1][i] +
+                    a[k - 1][j][i] + a[k + 1][j][i] - 6 * a[k][j][i]) *
+                   ih2;
+  });
+  PetscCall(DMDAVecRestoreArray(grid.cell, lp, &out));
+  PetscCall(DMDAVecRestoreArrayRead(grid.cell, pl, &a));
+  PetscCall(DMRestoreLocalVector(grid.cell, &pl));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ApplyVectorLaplacian(const Grid &grid, Vec u, Vec lu) {
+  Vec ul;
+  const PetscScalar ****a;
+  PetscScalar ****out;
+  const PetscReal ih2 = 1 / (grid.h * grid.h);
+
+  PetscFunctionBeginUser;
+  PetscCall(GetGhosted(grid.vec, u, &ul));
+  PetscCall(DMDAVecGetArrayDOFRead(grid.vec, ul, &a));
+  PetscCall(DMDAVecGetArrayDOF(grid.vec, lu, &out));
+  ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {
+    for (int c = 0; c < 3; ++c)
+      out[k][j][i][c] =
+          (a[k][j][i - 1][c] + a[k][j][i + 1][c] + a[k][j - 1][i][c] + a[k][j + 1][i][c] +
+           a[k - 1][j][i][c] + a[k + 1][j][i][c] - 6 * a[k][j][i][c]) *
+          ih2;
+  });
+  PetscCall(DMDAVecRestoreArrayDOF(grid.vec, lu, &out));
+  PetscCall(DMDAVecRestoreArrayDOFRead(grid.vec, ul, &a));
+  PetscCall(DMRestoreLocalVector(grid.vec, &ul));
+  PetscFunctionReturn(0);
+}
+
+namespace {
+
+// Shared body of the two curls: out_a = s (v_c(i) - v_c(i - s e_b)) - s (v_b(i) - v_b(i - s e_c)),
+// divided by h, with s = +1 for C_fe (backward differences) and s = -1 for C_ef (forward).
+PetscErrorCode ApplyCurl(const Grid &grid, Vec in, Vec outv, int s) {
+  Vec il;
+  const PetscScalar ****a;
+  PetscScalar ****out;
+  const PetscReal ih = 1 / grid.h;
+
+  PetscFunctionBeginUser;
+  PetscCall(GetGhosted(grid.vec, in, &il));
+  PetscCall(DMDAVecGetArrayDOFRead(grid.vec, il, &a));
+  PetscCall(DMDAVecGetArrayDOF(grid.vec, outv, &out));
+  ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {
+    for (int ca = 0; ca < 3; ++ca) {
+      const int cb = (ca + 1) % 3, cc = (ca + 2) % 3;
+      const auto &eb = unit[cb], &ec = unit[cc];
+      const PetscScalar dvc = a[k][j][i][cc] - a[k - s * eb[2]][j - s * eb[1]][i - s * eb[0]][cc];
+      const PetscScalar dvb = a[k][j][i][cb] - a[k - s * ec[2]][j - s * ec[1]][i - s * ec[0]][cb];
+      out[k][j][i][ca] = s * (dvc - dvb) * ih;
+    }
+  });
+  PetscCall(DMDAVecRestoreArrayDOF(grid.vec, outv, &out));
+  PetscCall(DMDAVecRestoreArrayDOFRead(grid.vec, il, &a));
+  PetscCall(DMRestoreLocalVector(grid.vec, &il));
+  PetscFunctionReturn(0);
+}
+
+} // namespace
+
+PetscErrorCode ApplyCurlFaceToEdge(const Grid &grid, Vec u, Vec w) {
+  return ApplyCurl(grid, u, w, +1);
+}
+
+PetscErrorCode ApplyCurlEdgeToFace(const Grid &grid, Vec n, Vec c) {
+  return ApplyCurl(grid, n, c, -1);
+}
+
+std::array<PetscReal, 3> GridPoint(const Grid &grid, Staggering where, PetscInt comp, PetscInt i,
+                                   PetscInt j, PetscInt k) {
+  const PetscInt idx[3] = {i, j, k};
+  std::array<PetscReal, 3> x{};
+  for (int d = 0; d < 3; ++d) {
+    PetscReal shift = 0.5;
+    if (where == Staggering::Face && d == comp) shift = 0;
+    if (where == Staggering::Edge && d != comp) shift = 0;
+    x[d] = (idx[d] + shift) * grid.h;
+  }
+  return x;
+}
+
+} // namespace flagella

@@ -1,0 +1,30 @@
+# flagella_add_test(<name> SOURCES <files> LABELS <labels> [NP <ranks>] [ARGS <args>])
+# Builds tests/<name> from the sources (with the PETSc-initializing gtest main) and registers
+# it with CTest; NP > 1 runs it under mpiexec and adds the label mpi.
+add_library(flagella_test_main OBJECT main.cpp)
+target_link_libraries(flagella_test_main PUBLIC flagella_core GTest::gtest)
+
+function(flagella_add_executable name)
+  add_executable(${name} ${ARGN} $<TARGET_OBJECTS:flagella_test_main>)
+  target_link_libraries(${name} PRIVATE flagella_core GTest::gtest)
+endfunction()
+
+function(flagella_add_test name)
+  cmake_parse_arguments(T "" "NP;EXE" "LABELS;ARGS" ${ARGN})
+  if(NOT T_EXE)
+    set(T_EXE ${name})
+  endif()
+  if(T_NP AND T_NP GREATER 1)
+    add_test(NAME ${name} COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${T_NP}
+      $<TARGET_FILE:${T_EXE}> ${T_ARGS})
+    list(APPEND T_LABELS mpi)
+  else()
+    add_test(NAME ${name} COMMAND $<TARGET_FILE:${T_EXE}> ${T_ARGS})
+  endif()
+  set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}"
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+endfunction()
+
+flagella_add_executable(test_grid test_grid.cpp)
+flagella_add_test(grid_operators EXE test_grid LABELS unit)
+flagella_add_test(grid_operators_np2 EXE test_grid NP 2 LABELS unit)
