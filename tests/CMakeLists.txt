@@ -28,3 +28,7 @@ endfunction()
 flagella_add_executable(test_grid test_grid.cpp)
 flagella_add_test(grid_operators EXE test_grid LABELS unit)
 flagella_add_test(grid_operators_np2 EXE test_grid NP 2 LABELS unit)
+
+flagella_add_executable(test_ib test_ib.cpp)
+flagella_add_test(ib_transfer EXE test_ib LABELS unit)
+flagella_add_test(ib_transfer_np2 EXE test_ib NP 2 LABELS unit)
