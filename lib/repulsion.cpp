@@ -1,0 +1,56 @@
+#include "repulsion.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <unordered_map>
+
+namespace flagella {
+
+namespace {
+
+std::int64_t CellKey(long i, long j, long k) {
+  // 21 bits per direction: positions within +-1e6 cells of the origin.
+  const std::int64_t off = 1 << 20;
+  return ((i + off) << 42) | ((j + off) << 21) | (k + off);
+}
+
+} // namespace
+
+long AddRepulsion(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
+                  const std::vector<int> &rod, const std::vector<double> &ds,
+                  std::vector<Eigen::Vector3d> &f) {
+  const double D = params.distance;
+  std::unordered_map<std::int64_t, std::vector<int>> cells;
+  auto cell_of = [D](const Eigen::Vector3d &x) {
+    return Eigen::Vector3i((int)std::floor(x[0] / D), (int)std::floor(x[1] / D),
+                           (int)std::floor(x[2] / D));
+  };
+  for (int k = 0; k < (int)X.size(); ++k) {
+    const Eigen::Vector3i c = cell_of(X[k]);
+    cells[CellKey(c[0], c[1], c[2])].push_back(k);
+  }
+  long pairs = 0;
+  for (int k = 0; k < (int)X.size(); ++k) {
+    const Eigen::Vector3i c = cell_of(X[k]);
+    for (int dk = -1; dk <= 1; ++dk)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          const auto it = cells.find(CellKey(c[0] + di, c[1] + dj, c[2] + dk));
+          if (it == cells.end()) continue;
+          for (int l : it->second) {
+            if (l <= k || rod[l] == rod[k]) continue;
+            const Eigen::Vector3d r = X[k] - X[l];
+            const double d = r.norm();
+            if (d >= D || d == 0) continue;
+            const Eigen::Vector3d force =
+                0.5 * (ds[k] + ds[l]) * params.stiffness * (1 - d / D) * (r / d);
+            f[k] += force;
+            f[l] -= force;
+            ++pairs;
+          }
+        }
+  }
+  return pairs;
+}
+
+} // namespace flagella

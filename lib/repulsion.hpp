@@ -1,0 +1,31 @@
+// Repulsion between different flagella (Lim & Peskin 2012, eq. 27-28; DESIGN.md section 6).
+//
+// Points X(s), X(s') on different rods closer than D repel with the force density
+//   f^r(s, s') = c_r (1 - |X(s) - X(s')| / D) (X(s) - X(s')) / |X(s) - X(s')|,
+// summed over the nodes s' of the other rods (eq. 27 sums, it does not integrate, over s').
+// As a point force on node k this is f^r ds; for a pair of nodes of rods with different
+// spacings the mean spacing of the two is used, so that every pair sums to zero exactly.
+// The force is applied to the fluid along X_k - X_l (it pushes the rods apart).
+// Caveat: images across the periodic boundary do not repel; rods must not approach each
+// other through it.
+#pragma once
+
+#include <Eigen/Dense>
+
+#include <vector>
+
+namespace flagella {
+
+struct RepulsionParams {
+  double distance = 0.04; // D (um)
+  double stiffness = 200; // c_r (g/s^2)
+};
+
+// Adds the repulsion point forces to f (one entry per node). rod[k] is the rod of node k,
+// ds[k] its Lagrangian spacing. Uses a cell list of cell edge D, so the cost is linear in
+// the number of nodes for well-separated rods. Returns the number of interacting pairs.
+long AddRepulsion(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
+                  const std::vector<int> &rod, const std::vector<double> &ds,
+                  std::vector<Eigen::Vector3d> &f);
+
+} // namespace flagella
