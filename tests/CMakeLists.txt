@@ -32,3 +32,6 @@ flagella_add_test(grid_operators_np2 EXE test_grid NP 2 LABELS unit)
 flagella_add_executable(test_ib test_ib.cpp)
 flagella_add_test(ib_transfer EXE test_ib LABELS unit)
 flagella_add_test(ib_transfer_np2 EXE test_ib NP 2 LABELS unit)
+
+flagella_add_executable(test_repulsion test_repulsion.cpp)
+flagella_add_test(repulsion EXE test_repulsion LABELS unit)
