@@ -2,6 +2,8 @@ add_library(flagella_core
   grid.cpp
   ib_transfer.cpp
   repulsion.cpp
+  vtk_output.cpp
+  rod_kernels.cpp
 )
 target_include_directories(flagella_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(flagella_core PUBLIC

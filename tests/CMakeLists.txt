@@ -35,3 +35,9 @@ flagella_add_test(ib_transfer_np2 EXE test_ib NP 2 LABELS unit)
 
 flagella_add_executable(test_repulsion test_repulsion.cpp)
 flagella_add_test(repulsion EXE test_repulsion LABELS unit)
+
+flagella_add_executable(test_rod test_rod_kernels.cpp)
+flagella_add_test(rod EXE test_rod LABELS unit)
+
+flagella_add_executable(test_vtk_output test_vtk_output.cpp)
+flagella_add_test(vtk_output EXE test_vtk_output LABELS unit)
