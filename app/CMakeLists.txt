@@ -1,1 +1,6 @@
-# The flagella application (added with the IB coupling).
+add_executable(flagella flagella.cpp)
+target_link_libraries(flagella PRIVATE flagella_core)
+
+# Timing of the Stokes solvers (not a test).
+add_executable(bench_stokes bench_stokes.cpp)
+target_link_libraries(bench_stokes PRIVATE flagella_core)

@@ -1,8 +1,19 @@
 add_library(flagella_core
+  fluid.cpp
   grid.cpp
+  navier_stokes.cpp
+  poisson_fft.cpp
+  poisson_krylov.cpp
   ib_transfer.cpp
   repulsion.cpp
   vtk_output.cpp
+  load_laws.cpp
+  coupling.cpp
+  simulation.cpp
+  diagnostics.cpp
+  motor.cpp
+  rod.cpp
+  rod_drag.cpp
   rod_kernels.cpp
 )
 target_include_directories(flagella_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

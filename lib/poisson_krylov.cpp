@@ -8,8 +8,13 @@
 //
 // The operator is assembled by a KSPSetComputeOperators callback from the DMDA of the level it
 // is asked for, with that level's h = L_box / N_level: geometric multigrid (-<prefix>pc_type mg)
-// therefore rediscretizes -L on every coarse DMDA, or forms Galerkin products with
+// therefore rediscretizes on every coarse DMDA, or forms Galerkin products with
 // -<prefix>pc_mg_galerkin. Every KSP/PC comes from the options under the solver's prefix.
+// The assembled matrix is h^3 (sigma I - L) (finite-volume scaling; the right-hand side is
+// scaled by h^3 too): with the DMDA's trilinear interpolation P and restriction P^T, the
+// Galerkin product P^T A_h P is then close to the rediscretized A_2h. Unscaled finite
+// differences make the coarse correction twice too large in 3D (44 instead of 11 CG iterations
+// to 1e-12 at 32^3).
 //
 // Defaults (each applies only when the user gave no value for that option):
 //   -ksp_type cg, -ksp_rtol 1e-8, previous solution as initial guess, -pc_type mg with
@@ -39,7 +44,7 @@ struct OperatorContext {
   PetscReal sigma = 0;
 };
 
-// Assembles sigma I - L on the DMDA of `ksp` (any multigrid level).
+// Assembles h^3 (sigma I - L) on the DMDA of `ksp` (any multigrid level, h of that level).
 PetscErrorCode ComputeShiftedMinusLaplacian(KSP ksp, Mat A, Mat B, void *ctx) {
   const auto *op = static_cast<const OperatorContext *>(ctx);
   DM dm;
@@ -56,7 +61,7 @@ PetscErrorCode ComputeShiftedMinusLaplacian(KSP ksp, Mat A, Mat B, void *ctx) {
              "Poisson level %" PetscInt_FMT " x %" PetscInt_FMT " x %" PetscInt_FMT
              " has unequal spacings",
              M, N, P);
-  const PetscReal ih2 = 1 / (h * h);
+  const PetscReal h3 = h * h * h, diag = h3 * op->sigma + 6 * h, off_diag = -h;
   PetscCall(DMDAGetCorners(dm, &xs, &ys, &zs, &xm, &ym, &zm));
   for (PetscInt k = zs; k < zs + zm; ++k)
     for (PetscInt j = ys; j < ys + ym; ++j)
@@ -68,7 +73,7 @@ PetscErrorCode ComputeShiftedMinusLaplacian(KSP ksp, Mat A, Mat B, void *ctx) {
                                     {1, 0, 0},  {0, 1, 0},  {0, 0, 1}};
         for (int s = 0; s < 7; ++s) {
           col[s].i = i + off[s][0], col[s].j = j + off[s][1], col[s].k = k + off[s][2];
-          v[s] = s == 3 ? op->sigma + 6 * ih2 : -ih2;
+          v[s] = s == 3 ? diag : off_diag;
         }
         PetscCall(MatSetValuesStencil(B, 1, &row, 7, col, v, INSERT_VALUES));
       }
@@ -76,8 +81,8 @@ PetscErrorCode ComputeShiftedMinusLaplacian(KSP ksp, Mat A, Mat B, void *ctx) {
   PetscCall(MatAssemblyEnd(B, MAT_FINAL_ASSEMBLY));
   if (op->sigma == 0) {
     MatNullSpace constants;
-    PetscCall(MatNullSpaceCreate(PetscObjectComm((PetscObject)B), PETSC_TRUE, 0, nullptr,
-                                 &constants));
+    PetscCall(
+        MatNullSpaceCreate(PetscObjectComm((PetscObject)B), PETSC_TRUE, 0, nullptr, &constants));
     PetscCall(MatSetNullSpace(B, constants));
     if (A != B) PetscCall(MatSetNullSpace(A, constants));
     PetscCall(MatNullSpaceDestroy(&constants));
@@ -125,6 +130,7 @@ private:
   DM dm_ = nullptr;
   KSP ksp_ = nullptr;
   Vec rhs_ = nullptr;
+  PetscReal h3_ = 1;
   PetscInt total_ = 0, iterations_ = 0;
 };
 
@@ -140,8 +146,7 @@ PetscInt DefaultMultigridLevels(const Grid &grid) {
   return levels;
 }
 
-PetscErrorCode KrylovPoissonSolver::Create(const Grid &grid, const char *prefix,
-                                           PetscReal sigma) {
+PetscErrorCode KrylovPoissonSolver::Create(const Grid &grid, const char *prefix, PetscReal sigma) {
   PetscInt dof, sw, m[3];
   DMBoundaryType bx, by, bz;
   DMDAStencilType st;
@@ -156,6 +161,7 @@ PetscErrorCode KrylovPoissonSolver::Create(const Grid &grid, const char *prefix,
   op_.sigma = sigma;
   prefix_ = prefix;
   total_ = grid.total_cells();
+  h3_ = grid.cell_volume();
 
   // A DMDA of its own, with the layout of grid.cell, so that the KSP's DM-attached callback and
   // matrix type do not leak into other solvers sharing grid.cell.
@@ -168,8 +174,8 @@ PetscErrorCode KrylovPoissonSolver::Create(const Grid &grid, const char *prefix,
   PetscCall(DMSetFromOptions(dm_));
   PetscCall(DMSetUp(dm_));
 
-  PetscCall(PetscOptionsGetString(nullptr, prefix, "-pc_type", pc_type, sizeof(pc_type),
-                                  &pc_given));
+  PetscCall(
+      PetscOptionsGetString(nullptr, prefix, "-pc_type", pc_type, sizeof(pc_type), &pc_given));
   PetscCall(PetscOptionsHasName(nullptr, prefix, "-dm_mat_type", &mat_type_given));
   const std::string pc = pc_type;
   if (pc == "pfmg" && !mat_type_given) PetscCall(DMSetMatType(dm_, MATHYPRESTRUCT));
@@ -200,7 +206,7 @@ PetscErrorCode KrylovPoissonSolver::Solve(Vec b, Vec x) {
   PetscScalar sum;
 
   PetscFunctionBeginUser;
-  PetscCall(VecCopy(b, rhs_));
+  PetscCall(VecAXPBY(rhs_, h3_, 0, b));
   if (op_.sigma == 0) {
     PetscCall(VecSum(rhs_, &sum));
     PetscCall(VecShift(rhs_, -sum / total_));
@@ -209,8 +215,8 @@ PetscErrorCode KrylovPoissonSolver::Solve(Vec b, Vec x) {
   PetscCall(KSPGetConvergedReason(ksp_, &reason));
   PetscCall(KSPGetIterationNumber(ksp_, &iterations_));
   PetscCheck(reason > 0, PetscObjectComm((PetscObject)ksp_), PETSC_ERR_NOT_CONVERGED,
-             "Poisson solver -%s diverged: %s after %" PetscInt_FMT " iterations",
-             prefix_.c_str(), KSPConvergedReasons[reason], iterations_);
+             "Poisson solver -%s diverged: %s after %" PetscInt_FMT " iterations", prefix_.c_str(),
+             KSPConvergedReasons[reason], iterations_);
   if (op_.sigma == 0) {
     PetscCall(VecSum(x, &sum));
     PetscCall(VecShift(x, -sum / total_));

@@ -41,3 +41,13 @@ flagella_add_test(rod EXE test_rod LABELS unit)
 
 flagella_add_executable(test_vtk_output test_vtk_output.cpp)
 flagella_add_test(vtk_output EXE test_vtk_output LABELS unit)
+
+flagella_add_executable(test_fluid test_fluid.cpp)
+foreach(part stokes_convergence:StokesConvergence.* stokes_agreement:StokesAgreement.*:StokesErrors.*:FluidParams.*
+        navier_stokes:NavierStokesShearDecay.*:Advection.*)
+  string(REPLACE ":" ";" spec ${part})
+  list(POP_FRONT spec suffix)
+  list(JOIN spec ":" filter)
+  flagella_add_test(fluid_${suffix} EXE test_fluid LABELS unit ARGS --gtest_filter=${filter})
+  flagella_add_test(fluid_${suffix}_np2 EXE test_fluid NP 2 LABELS unit ARGS --gtest_filter=${filter})
+endforeach()

@@ -1,0 +1,167 @@
+// Benchmark of one periodic Stokes solve (-mu L u + G p = f, D u = 0; DESIGN.md section 3) for the
+// FFT path and each Krylov preconditioner, on the grids given by -bench_n (default 64,128; unit
+// box). The forcing is pseudo-random with zero mean. After an untimed first solve, "cold" starts
+// from zero; "warm" re-solves with the previous solution as initial guess after the forcing is
+// perturbed by 1e-4 relative, as in successive time steps. Times are the maximum over ranks;
+// ratios are to the FFT path of the same run. Krylov tolerances are the solver defaults (CG,
+// rtol 1e-8); each row sets its own -pressure_/-velocity_ PC options, other options under those
+// prefixes (e.g. -pressure_ksp_rtol) apply to every row.
+#include "fluid.hpp"
+
+#include <petscksp.h>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+using namespace flagella;
+
+namespace {
+
+struct Config {
+  const char *name;
+  FluidSolverType type;
+  const char *options; // applied to both -pressure_ and -velocity_
+};
+
+const Config configs[] = {
+    {"fft", FLUID_SOLVER_FFT, ""},
+    {"cg+mg", FLUID_SOLVER_KRYLOV, ""},
+    {"cg+mg-galerkin", FLUID_SOLVER_KRYLOV, "pc_mg_galerkin"},
+    {"cg+boomeramg", FLUID_SOLVER_KRYLOV, "pc_type hypre pc_hypre_type boomeramg"},
+    {"cg+pfmg", FLUID_SOLVER_KRYLOV, "pc_type pfmg"},
+    {"cg+gamg", FLUID_SOLVER_KRYLOV, "pc_type gamg"},
+};
+
+// Sets "-<prefix><key> <value>" for each "key value" / "key" token of `options`; records names.
+PetscErrorCode SetPrefixedOptions(const char *prefix, const std::string &options,
+                                  std::vector<std::string> &names) {
+  PetscFunctionBeginUser;
+  std::vector<std::string> tokens;
+  for (size_t pos = 0; pos < options.size();) {
+    const size_t end = options.find(' ', pos);
+    tokens.push_back(options.substr(pos, end - pos));
+    pos = end == std::string::npos ? options.size() : end + 1;
+  }
+  // Keys are the tokens starting with "pc_"/"ksp_"; anything else is the value of the previous key.
+  for (size_t i = 0; i < tokens.size(); ++i) {
+    const std::string name = std::string("-") + prefix + tokens[i];
+    const bool has_value = i + 1 < tokens.size() && tokens[i + 1].rfind("pc_", 0) != 0 &&
+                           tokens[i + 1].rfind("ksp_", 0) != 0;
+    PetscCall(
+        PetscOptionsSetValue(nullptr, name.c_str(), has_value ? tokens[++i].c_str() : nullptr));
+    names.push_back(name);
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode RandomMeanFree(const Grid &g, PetscRandom rnd, Vec f) {
+  Vec comp;
+  PetscScalar sum;
+  PetscFunctionBeginUser;
+  PetscCall(VecSetRandom(f, rnd));
+  PetscCall(DMGetGlobalVector(g.cell, &comp));
+  for (PetscInt c = 0; c < 3; ++c) {
+    PetscCall(VecStrideGather(f, c, comp, INSERT_VALUES));
+    PetscCall(VecSum(comp, &sum));
+    PetscCall(VecShift(comp, -sum / g.total_cells()));
+    PetscCall(VecStrideScatter(comp, c, f, INSERT_VALUES));
+  }
+  PetscCall(DMRestoreGlobalVector(g.cell, &comp));
+  PetscFunctionReturn(0);
+}
+
+template <class Body>
+PetscErrorCode Timed(MPI_Comm comm, PetscLogDouble &seconds, const Body &body) {
+  PetscLogDouble t0, t1, local;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Barrier(comm));
+  PetscCall(PetscTime(&t0));
+  PetscCall(body());
+  PetscCall(PetscTime(&t1));
+  local = t1 - t0;
+  PetscCallMPI(MPI_Allreduce(&local, &seconds, 1, MPI_DOUBLE, MPI_MAX, comm));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode BenchGrid(PetscInt n) {
+  Grid g;
+  Vec f, df, u, p;
+  PetscRandom rnd;
+  PetscReal fnorm, dnorm;
+  PetscMPIInt size;
+  PetscLogDouble fft_cold = 0, fft_warm = 0;
+
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
+  PetscCall(GridCreate(PETSC_COMM_WORLD, {n, n, n}, {1, 1, 1}, g));
+  PetscCall(DMCreateGlobalVector(g.vec, &f));
+  PetscCall(VecDuplicate(f, &df));
+  PetscCall(VecDuplicate(f, &u));
+  PetscCall(DMCreateGlobalVector(g.cell, &p));
+  PetscCall(PetscRandomCreate(PETSC_COMM_WORLD, &rnd));
+  PetscCall(PetscRandomSetInterval(rnd, -1, 1));
+  PetscCall(PetscRandomSetSeed(rnd, 12345));
+  PetscCall(PetscRandomSeed(rnd));
+  PetscCall(RandomMeanFree(g, rnd, f));
+  PetscCall(RandomMeanFree(g, rnd, df));
+  PetscCall(VecNorm(f, NORM_2, &fnorm));
+  PetscCall(VecNorm(df, NORM_2, &dnorm));
+  PetscCall(VecScale(df, 1e-4 * fnorm / dnorm));
+
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                        "\nStokes solve, %" PetscInt_FMT "^3 cells, %d rank(s)\n"
+                        "%-16s %9s %9s %8s %9s %8s  %-14s %-14s\n",
+                        n, size, "solver", "setup s", "cold s", "/fft", "warm s", "/fft",
+                        "its cold p,u", "its warm p,u"));
+  for (const Config &cfg : configs) {
+    std::vector<std::string> names;
+    PetscCall(SetPrefixedOptions("pressure_", cfg.options, names));
+    PetscCall(SetPrefixedOptions("velocity_", cfg.options, names));
+    FluidParams params;
+    params.solver = cfg.type;
+    StokesSolver stokes;
+    PetscLogDouble setup, cold, warm;
+    PetscCall(Timed(PETSC_COMM_WORLD, setup, [&]() { return stokes.Create(g, params); }));
+    for (const auto &name : names) PetscCall(PetscOptionsClearValue(nullptr, name.c_str()));
+    // An untimed first solve sets up what PETSc creates lazily (scatters, PC internals).
+    PetscCall(stokes.Solve(f, u, p));
+    PetscCall(stokes.ResetInitialGuess());
+    PetscCall(Timed(PETSC_COMM_WORLD, cold, [&]() { return stokes.Solve(f, u, p); }));
+    const auto its_cold = stokes.LastIterations();
+    PetscCall(VecAXPY(f, 1, df));
+    PetscCall(Timed(PETSC_COMM_WORLD, warm, [&]() { return stokes.Solve(f, u, p); }));
+    PetscCall(VecAXPY(f, -1, df));
+    const auto its_warm = stokes.LastIterations();
+    PetscCall(stokes.Destroy());
+    if (cfg.type == FLUID_SOLVER_FFT) fft_cold = cold, fft_warm = warm;
+    char ic[32], iw[32];
+    PetscCall(PetscSNPrintf(ic, sizeof(ic), "%d,%d", (int)its_cold[0], (int)its_cold[1]));
+    PetscCall(PetscSNPrintf(iw, sizeof(iw), "%d,%d", (int)its_warm[0], (int)its_warm[1]));
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%-16s %9.3f %9.4f %8.1f %9.4f %8.1f  %-14s %-14s\n",
+                          cfg.name, setup, cold, cold / fft_cold, warm, warm / fft_warm, ic, iw));
+  }
+  PetscCall(PetscRandomDestroy(&rnd));
+  for (Vec *v : {&f, &df, &u, &p}) PetscCall(VecDestroy(v));
+  PetscCall(GridDestroy(g));
+  PetscFunctionReturn(0);
+}
+
+} // namespace
+
+int main(int argc, char **argv) {
+  PetscInt sizes[8] = {64, 128}, nsizes = 8;
+  PetscBool set;
+
+  PetscCall(PetscInitialize(&argc, &argv, nullptr,
+                            "Times one periodic Stokes solve for the FFT path and each Krylov "
+                            "preconditioner.\n"));
+  PetscOptionsBegin(PETSC_COMM_WORLD, nullptr, "Stokes benchmark", "bench_stokes");
+  PetscCall(PetscOptionsIntArray("-bench_n", "Grid sizes N (N^3 cells) to time", "bench_stokes",
+                                 sizes, &nsizes, &set));
+  PetscOptionsEnd();
+  if (!set) nsizes = 2;
+  for (PetscInt i = 0; i < nsizes; ++i) PetscCall(BenchGrid(sizes[i]));
+  PetscCall(PetscFinalize());
+  return 0;
+}

@@ -1,0 +1,229 @@
+// The generalized IB coupling; the equations are stated in coupling.hpp.
+#include "coupling.hpp"
+
+#include <cmath>
+
+namespace flagella {
+
+namespace {
+
+class StokesModel final : public FluidModel {
+public:
+  PetscErrorCode Create(const Grid &grid, const FluidParams &params) {
+    PetscFunctionBeginUser;
+    PetscCall(solver_.Create(grid, params));
+    PetscCall(DMCreateGlobalVector(grid.cell, &p_));
+    PetscFunctionReturn(0);
+  }
+  PetscErrorCode Velocity(Vec f, PetscReal, Vec u) override { return solver_.Solve(f, u, p_); }
+  bool HasState() const override { return false; }
+  Vec Pressure() const override { return p_; }
+  PetscErrorCode Destroy() override {
+    PetscFunctionBeginUser;
+    PetscCall(solver_.Destroy());
+    PetscCall(VecDestroy(&p_));
+    PetscFunctionReturn(0);
+  }
+
+private:
+  StokesSolver solver_;
+  Vec p_ = nullptr;
+};
+
+class NavierStokesModel final : public FluidModel {
+public:
+  PetscErrorCode Create(const Grid &grid, const FluidParams &params, PetscReal dt) {
+    return stepper_.Create(grid, params, dt);
+  }
+  PetscErrorCode Velocity(Vec f, PetscReal dt, Vec u) override {
+    PetscFunctionBeginUser;
+    PetscCheck(std::abs(dt - stepper_.TimeStep()) <= 1e-12 * dt, PETSC_COMM_SELF,
+               PETSC_ERR_ARG_INCOMP,
+               "-fluid_model navier_stokes steps with the fixed -ts_dt %g, asked for %g",
+               (double)stepper_.TimeStep(), (double)dt);
+    PetscCall(stepper_.Step(f));
+    PetscCall(VecCopy(stepper_.Velocity(), u));
+    PetscFunctionReturn(0);
+  }
+  bool HasState() const override { return true; }
+  PetscErrorCode Destroy() override { return stepper_.Destroy(); }
+
+private:
+  NavierStokes stepper_;
+};
+
+const char *const MotorReactionTypes[] = {"absorb", "spread", "MotorReaction", "MOTOR_REACTION_",
+                                          nullptr};
+
+// Subtracts the mean of each component of the dof-3 field v.
+PetscErrorCode RemoveMean(const Grid &grid, Vec v) {
+  PetscScalar sum[3], *a;
+  PetscInt n;
+  PetscFunctionBeginUser;
+  PetscCall(VecStrideSumAll(v, sum));
+  PetscCall(VecGetLocalSize(v, &n));
+  PetscCall(VecGetArray(v, &a));
+  const PetscReal cells = (PetscReal)grid.total_cells();
+  for (PetscInt i = 0; i < n; ++i) a[i] -= sum[i % 3] / cells;
+  PetscCall(VecRestoreArray(v, &a));
+  PetscFunctionReturn(0);
+}
+
+} // namespace
+
+PetscErrorCode StokesModelCreate(const Grid &grid, const FluidParams &params,
+                                 std::unique_ptr<FluidModel> &model) {
+  auto m = std::make_unique<StokesModel>();
+  PetscFunctionBeginUser;
+  PetscCall(m->Create(grid, params));
+  model = std::move(m);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode NavierStokesModelCreate(const Grid &grid, const FluidParams &params, PetscReal dt,
+                                       std::unique_ptr<FluidModel> &model) {
+  auto m = std::make_unique<NavierStokesModel>();
+  PetscFunctionBeginUser;
+  PetscCall(m->Create(grid, params, dt));
+  model = std::move(m);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CouplingParamsFromOptions(MPI_Comm comm, CouplingParams &params) {
+  PetscEnum reaction = (PetscEnum)params.motor_reaction;
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, nullptr, "Generalized IB coupling", "IB");
+  PetscCall(PetscOptionsInt("-ib_kernel_width",
+                            "Delta function width c = m h, m an integer >= 1 (eq. 24)",
+                            "IBCoupling", params.kernel_width, &params.kernel_width, nullptr));
+  PetscCall(PetscOptionsReal("-ib_alpha", "Translational slip drag alpha (g/(um s)), eq. 21",
+                             "IBCoupling", params.alpha, &params.alpha, nullptr));
+  PetscCall(PetscOptionsReal("-ib_beta", "Rotational slip drag beta (g um/s), eq. 23", "IBCoupling",
+                             params.beta, &params.beta, nullptr));
+  PetscCall(PetscOptionsEnum("-motor_reaction",
+                             "Motor node loads: absorb (taken by the cell body) or spread",
+                             "IBCoupling", MotorReactionTypes, reaction, &reaction, nullptr));
+  PetscCall(PetscOptionsReal("-ib_repulsion_distance",
+                             "Range D of the repulsion between rods (um), eq. 28", "IBCoupling",
+                             params.repulsion.distance, &params.repulsion.distance, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-ib_repulsion_stiffness", "Stiffness c_r of the repulsion between rods (g/s^2), eq. 28",
+      "IBCoupling", params.repulsion.stiffness, &params.repulsion.stiffness, nullptr));
+  PetscOptionsEnd();
+  params.motor_reaction = (MotorReaction)reaction;
+  PetscCheck(params.kernel_width >= 1, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-ib_kernel_width must be an integer >= 1, got %" PetscInt_FMT, params.kernel_width);
+  PetscCheck(params.alpha > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-ib_alpha must be positive (large means little slip), got %g", (double)params.alpha);
+  PetscCheck(params.beta > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-ib_beta must be positive (large means little slip), got %g", (double)params.beta);
+  PetscCheck(params.repulsion.distance > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-ib_repulsion_distance must be positive, got %g", params.repulsion.distance);
+  PetscCheck(params.repulsion.stiffness >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-ib_repulsion_stiffness must be non-negative, got %g", params.repulsion.stiffness);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IBCoupling::Setup(const Grid &grid, const RodSet &rods, const CouplingParams &params,
+                                 FluidModel *fluid) {
+  PetscFunctionBeginUser;
+  grid_ = &grid;
+  rods_ = &rods;
+  params_ = params;
+  fluid_ = fluid;
+  PetscCall(transfer_.Setup(grid, (int)params.kernel_width));
+  PetscCall(DMCreateGlobalVector(grid.vec, &fb_));
+  PetscCall(DMCreateGlobalVector(grid.vec, &u_));
+  laws_.clear();
+  RegisterLoadLaw(std::make_unique<ElasticLoadLaw>());
+  if (rods.rods.size() >= 2) RegisterLoadLaw(std::make_unique<RepulsionLoadLaw>(params.repulsion));
+  const size_t K = rods.rods.size();
+  nodes_.resize(K), loads_.resize(K), velocities_.resize(K);
+  for (size_t r = 0; r < K; ++r) {
+    const PetscInt M = rods.rods[r].M;
+    loads_[r].Resize(M);
+    velocities_[r].V.resize(M);
+    velocities_[r].Omega.resize(M);
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IBCoupling::Destroy() {
+  PetscFunctionBeginUser;
+  PetscCall(transfer_.Destroy());
+  PetscCall(VecDestroy(&fb_));
+  PetscCall(VecDestroy(&u_));
+  PetscFunctionReturn(0);
+}
+
+void IBCoupling::ComputeLoads(double t, std::vector<RodNodes> &nodes,
+                              std::vector<RodLoads> &loads) {
+  loads.resize(nodes.size());
+  for (size_t r = 0; r < nodes.size(); ++r) {
+    const RodParams &rod = rods_->rods[r];
+    nodes[r].X[0] = rod.motor_position;
+    nodes[r].q[0] = rod.motor->Orientation(t);
+    loads[r].Resize(nodes[r].size());
+    loads[r].SetZero();
+  }
+  for (auto &law : laws_) law->AddLoads(*rods_, t, nodes, loads);
+}
+
+PetscErrorCode IBCoupling::Evaluate(double t, PetscReal dt, std::vector<RodNodes> &nodes,
+                                    std::vector<RodVelocities> &velocities) {
+  PetscFunctionBeginUser;
+  ComputeLoads(t, nodes, loads_);
+  const bool spread_motor = params_.motor_reaction == MOTOR_REACTION_SPREAD;
+  X_.clear(), f_.clear(), n_.clear();
+  for (size_t r = 0; r < nodes.size(); ++r)
+    for (size_t k = spread_motor ? 0 : 1; k < nodes[r].size(); ++k) {
+      X_.push_back(nodes[r].X[k]);
+      f_.push_back(loads_[r].f[k]);
+      n_.push_back(loads_[r].n[k]);
+    }
+  PetscCall(transfer_.Spread(X_, f_, n_, fb_));
+  PetscCall(RemoveMean(*grid_, fb_));
+  PetscCall(fluid_->Velocity(fb_, dt, u_));
+
+  X_.clear();
+  for (const auto &rod : nodes) X_.insert(X_.end(), rod.X.begin(), rod.X.end());
+  PetscCall(transfer_.Interpolate(u_, X_, U_, W_));
+
+  velocities.resize(nodes.size());
+  size_t j = 0;
+  for (size_t r = 0; r < nodes.size(); ++r) {
+    const RodParams &rod = rods_->rods[r];
+    const size_t M = nodes[r].size();
+    auto &vel = velocities[r];
+    vel.V.resize(M), vel.Omega.resize(M);
+    for (size_t k = 0; k < M; ++k, ++j) {
+      const Eigen::Vector3d D3 = TriadFromQuaternion(nodes[r].q[k]).col(2);
+      vel.V[k] = U_[j] + loads_[r].f[k] / (params_.alpha * rod.ds);
+      vel.Omega[k] = W_[j] + loads_[r].n[k].dot(D3) * D3 / (params_.beta * rod.ds);
+    }
+    vel.V[0].setZero();
+    vel.Omega[0] = rod.motor->AngularVelocity(t);
+  }
+  velocities_ = velocities;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IBCoupling::RHS(PetscReal t, PetscReal dt, Vec Y, Vec Ydot) {
+  PetscFunctionBeginUser;
+  PetscCall(RodStateGetNodes(*rods_, Y, nodes_));
+  PetscCall(Evaluate(t, dt, nodes_, velocities_));
+  PetscScalar *ydot;
+  PetscCall(VecGetArray(Ydot, &ydot));
+  PetscInt j = 0;
+  for (size_t r = 0; r < nodes_.size(); ++r)
+    for (size_t k = 0; k < nodes_[r].size(); ++k, ++j) {
+      PetscScalar *d = ydot + kRodNodeDof * j;
+      const Eigen::Vector4d qdot = QuaternionRate(velocities_[r].Omega[k], nodes_[r].q[k]);
+      for (int c = 0; c < 3; ++c) d[c] = velocities_[r].V[k][c];
+      for (int c = 0; c < 4; ++c) d[3 + c] = qdot[c];
+    }
+  PetscCall(VecRestoreArray(Ydot, &ydot));
+  PetscFunctionReturn(0);
+}
+
+} // namespace flagella

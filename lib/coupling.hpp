@@ -1,0 +1,108 @@
+// The generalized IB coupling of rods and fluid (Lim & Peskin 2012, eq. 20-23; DESIGN.md
+// sections 5-6).
+//
+// At time t, for rod configurations (X_k, D_k):
+//   loads      f_k, n_k = sum over the registered load laws (elastic, repulsion, ...)
+//   spread     f^b = S(f, n) over the nodes that spread (every node, or all but the motor
+//              nodes with -motor_reaction absorb), minus its mean (a periodic box carries no
+//              net force; with `absorb` this is the thrust of a periodic array of tethered
+//              flagella)
+//   fluid      u from f^b (Stokes: instantaneous; Navier-Stokes: one step of its own state)
+//   interpolate U_k, W_k from u (eq. 21-22)
+//   slip       dX_k/dt = U_k + f_k / (alpha ds)                               (eq. 21)
+//              omega_k = W_k + (n_k . D3_k) D3_k / (beta ds)                   (eq. 23)
+//   motor      dX_0/dt = 0, omega_0 = the motor's angular velocity            (eq. 5-8)
+// with f_k, n_k the total loads the rod applies to the fluid (it moves in the direction it
+// pushes). Quaternions follow q' = 1/2 (0, omega) q.
+#pragma once
+
+#include "fluid.hpp"
+#include "ib_transfer.hpp"
+#include "load_laws.hpp"
+#include "rod.hpp"
+
+#include <memory>
+#include <vector>
+
+namespace flagella {
+
+// The fluid model behind one interface.
+class FluidModel {
+public:
+  virtual ~FluidModel() = default;
+  // Face velocity u due to the body force f (mean zero) held over [t, t + dt]. Stokes solves
+  // instantaneously and ignores dt; Navier-Stokes advances its own velocity by dt.
+  virtual PetscErrorCode Velocity(Vec f, PetscReal dt, Vec u) = 0;
+  virtual bool HasState() const = 0;
+  virtual Vec Pressure() const { return nullptr; }
+  virtual PetscErrorCode Destroy() = 0;
+};
+
+PetscErrorCode StokesModelCreate(const Grid &grid, const FluidParams &params,
+                                 std::unique_ptr<FluidModel> &model);
+PetscErrorCode NavierStokesModelCreate(const Grid &grid, const FluidParams &params, PetscReal dt,
+                                       std::unique_ptr<FluidModel> &model);
+
+enum MotorReaction { MOTOR_REACTION_ABSORB, MOTOR_REACTION_SPREAD };
+
+struct CouplingParams {
+  PetscInt kernel_width = 1; // m: delta width c = m h
+  PetscReal alpha = 2e-4;    // translational slip drag (g/(um s))
+  PetscReal beta = 2e-4;     // rotational slip drag (g um/s)
+  MotorReaction motor_reaction = MOTOR_REACTION_ABSORB;
+  RepulsionParams repulsion; // used when there are two or more rods
+};
+
+// Reads -ib_kernel_width, -ib_alpha, -ib_beta, -motor_reaction, -ib_repulsion_distance,
+// -ib_repulsion_stiffness (validated, errors name option and value).
+PetscErrorCode CouplingParamsFromOptions(MPI_Comm comm, CouplingParams &params);
+
+// Rod node velocities, per rod.
+struct RodVelocities {
+  std::vector<Eigen::Vector3d> V;     // dX/dt (um/s)
+  std::vector<Eigen::Vector3d> Omega; // triad angular velocity (rad/s)
+};
+
+class IBCoupling {
+public:
+  // The coupling keeps pointers to grid, rods and fluid, which must outlive it. Registers
+  // the elastic law, and the repulsion law when there are two or more rods.
+  PetscErrorCode Setup(const Grid &grid, const RodSet &rods, const CouplingParams &params,
+                       FluidModel *fluid);
+  PetscErrorCode Destroy();
+  void RegisterLoadLaw(std::unique_ptr<LoadLaw> law) { laws_.push_back(std::move(law)); }
+
+  // Loads of every registered law at time t (motor nodes set from their motors first).
+  void ComputeLoads(double t, std::vector<RodNodes> &nodes, std::vector<RodLoads> &loads);
+  // The whole coupling at time t over a fluid step dt (see the file comment). `nodes` is
+  // updated to have its motor nodes at their prescribed state.
+  PetscErrorCode Evaluate(double t, PetscReal dt, std::vector<RodNodes> &nodes,
+                          std::vector<RodVelocities> &velocities);
+  // Ydot = G(t, Y) for the state Vec of rod.hpp: the Stokes model's ODE, or with a fluid
+  // that has state, the velocities after its step dt from t.
+  PetscErrorCode RHS(PetscReal t, PetscReal dt, Vec Y, Vec Ydot);
+
+  // The last evaluation's fields and loads, for output and diagnostics.
+  Vec BodyForce() const { return fb_; }
+  Vec FluidVelocity() const { return u_; }
+  const std::vector<RodLoads> &Loads() const { return loads_; }
+  const std::vector<RodVelocities> &Velocities() const { return velocities_; }
+  const CouplingParams &Params() const { return params_; }
+  FluidModel *Fluid() const { return fluid_; }
+
+private:
+  const Grid *grid_ = nullptr;
+  const RodSet *rods_ = nullptr;
+  CouplingParams params_;
+  FluidModel *fluid_ = nullptr;
+  IBTransfer transfer_;
+  std::vector<std::unique_ptr<LoadLaw>> laws_;
+  Vec fb_ = nullptr, u_ = nullptr;
+  // Scratch, kept between calls so no step allocates.
+  std::vector<RodNodes> nodes_;
+  std::vector<RodLoads> loads_;
+  std::vector<RodVelocities> velocities_;
+  std::vector<Eigen::Vector3d> X_, f_, n_, U_, W_;
+};
+
+} // namespace flagella

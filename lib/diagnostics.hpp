@@ -1,0 +1,36 @@
+// Diagnostics of rotating helical rods (DESIGN.md section 8), from the centre line alone.
+//
+// Helical wave speed. On a helix, the second difference d_k = X_{k+1} - 2 X_k + X_{k-1}
+// points from X_k at the helix axis, so rho_k = -r d_k/|d_k| is the offset of node k from
+// the axis; the axis direction a is the mean of d_k x d_{k+1}, oriented away from the motor.
+// The mean angular velocity of the nodes about the axis is
+//   Omega_a = mean_k ((rho_k x V_k) . a) / |rho_k|^2,
+// and the phase phi(s, t) = chi s + Omega_a t of a helix of handedness h = sign(chi) and
+// |chi| = 2 pi / (arc length of one turn) travels at ds/dt = -Omega_a / chi. So the wave
+// speed (um of arc length per s, positive when the wave travels away from the motor) is
+//   c = -h Omega_a / |chi|.
+// A rotation of the axis itself (whirling) adds to Omega_a a term that averages out over
+// whole turns, so use a stretch of rod of at least one turn.
+#pragma once
+
+#include <Eigen/Dense>
+
+#include <vector>
+
+namespace flagella {
+
+struct HelicalWave {
+  double speed = 0;            // c (um/s), positive away from the motor
+  double angular_velocity = 0; // Omega_a (rad/s) about the axis oriented away from the motor
+  double radius = 0;           // mean helix radius (um)
+  double pitch = 0;            // mean axial advance per turn (um)
+  int handedness = 0;          // +1 right, -1 left, 0 if the nodes disagree
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+};
+
+// Nodes first..last (inclusive, node 0 is the motor end) with velocities V.
+HelicalWave MeasureHelicalWave(const std::vector<Eigen::Vector3d> &X,
+                               const std::vector<Eigen::Vector3d> &V, std::size_t first,
+                               std::size_t last);
+
+} // namespace flagella

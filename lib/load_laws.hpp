@@ -1,0 +1,49 @@
+// Load laws: each adds the point forces f_k and torques n_k that the rods apply to the fluid
+// (the sign convention of DESIGN.md section 4: what node k pushes into its surroundings).
+// The IB coupling sums every registered law; the elastic rod and the repulsion between rods
+// are the two laws of the paper (eq. 14-20, 27-28).
+#pragma once
+
+#include "repulsion.hpp"
+#include "rod.hpp"
+
+#include <memory>
+#include <vector>
+
+namespace flagella {
+
+class LoadLaw {
+public:
+  virtual ~LoadLaw() = default;
+  virtual const char *Name() const = 0;
+  // Adds this law's loads at time t to `loads` (one RodLoads per rod, sized like `nodes`).
+  virtual void AddLoads(const RodSet &rods, double t, const std::vector<RodNodes> &nodes,
+                        std::vector<RodLoads> &loads) = 0;
+};
+
+// The Kirchhoff rod's elastic loads (rod_kernels.hpp), with each rod's own material.
+class ElasticLoadLaw final : public LoadLaw {
+public:
+  const char *Name() const override { return "elastic"; }
+  void AddLoads(const RodSet &rods, double t, const std::vector<RodNodes> &nodes,
+                std::vector<RodLoads> &loads) override;
+};
+
+// Repulsion between nodes of different rods (repulsion.hpp).
+class RepulsionLoadLaw final : public LoadLaw {
+public:
+  explicit RepulsionLoadLaw(const RepulsionParams &params) : params_(params) {}
+  const char *Name() const override { return "repulsion"; }
+  void AddLoads(const RodSet &rods, double t, const std::vector<RodNodes> &nodes,
+                std::vector<RodLoads> &loads) override;
+  long LastPairs() const { return pairs_; }
+
+private:
+  RepulsionParams params_;
+  long pairs_ = 0;
+  std::vector<Eigen::Vector3d> X_, f_;
+  std::vector<int> rod_;
+  std::vector<double> ds_;
+};
+
+} // namespace flagella

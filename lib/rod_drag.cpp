@@ -1,0 +1,194 @@
+// Local drag model of the rods and its time integration with PETSc TS (see rod_drag.hpp):
+//   dX_k/dt = f_k / (zeta_t ds),  q_k' = 1/2 (0, n_k / (zeta_r ds)) q_k,  node 0 by the motor.
+#include "rod_drag.hpp"
+
+#include <cmath>
+
+namespace flagella {
+
+namespace {
+
+struct DragContext {
+  const RodSet *rods;
+  const LocalDrag *drag;
+  PetscReal t = 0;             // time at which the coloring Jacobian evaluates G
+  MatFDColoring fdc = nullptr; // finite differences with coloring of G
+};
+
+PetscErrorCode RHSFunction(TS, PetscReal t, Vec Y, Vec Ydot, void *ctx) {
+  const DragContext *c = static_cast<const DragContext *>(ctx);
+  PetscFunctionBeginUser;
+  PetscCall(LocalDragRHS(*c->rods, *c->drag, t, Y, Ydot));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ColoringFunction(void *, Vec Y, Vec Ydot, void *ctx) {
+  const DragContext *c = static_cast<const DragContext *>(ctx);
+  PetscFunctionBeginUser;
+  PetscCall(LocalDragRHS(*c->rods, *c->drag, c->t, Y, Ydot));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode RHSJacobian(TS, PetscReal t, Vec Y, Mat A, Mat B, void *ctx) {
+  DragContext *c = static_cast<DragContext *>(ctx);
+  PetscFunctionBeginUser;
+  c->t = t;
+  PetscCall(MatFDColoringApply(B, c->fdc, Y, nullptr));
+  if (A != B) {
+    PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode PostStep(TS ts) {
+  DragContext *c;
+  Vec Y;
+  PetscReal t;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetApplicationContext(ts, &c));
+  PetscCall(TSGetSolution(ts, &Y));
+  PetscCall(TSGetTime(ts, &t));
+  PetscCall(RodStateNormalizeAndImposeMotors(*c->rods, t, Y));
+  PetscFunctionReturn(0);
+}
+
+// The Jacobian pattern: within a rod, node k's 7 unknowns couple to those of k-1, k, k+1.
+PetscErrorCode CreateJacobianPattern(MPI_Comm comm, const RodSet &rods, Mat *J) {
+  const PetscInt n = kRodNodeDof * rods.NumNodes();
+  PetscFunctionBeginUser;
+  PetscCall(MatCreate(comm, J));
+  PetscCall(MatSetSizes(*J, n, n, n, n));
+  PetscCall(MatSetType(*J, MATAIJ));
+  PetscCall(MatSeqAIJSetPreallocation(*J, 3 * kRodNodeDof, nullptr));
+  PetscCall(MatMPIAIJSetPreallocation(*J, 3 * kRodNodeDof, nullptr, 0, nullptr));
+  const PetscScalar zeros[3 * kRodNodeDof * kRodNodeDof] = {};
+  for (std::size_t r = 0; r < rods.rods.size(); ++r) {
+    const PetscInt M = rods.rods[r].M;
+    for (PetscInt k = 0; k < M; ++k) {
+      PetscInt rows[kRodNodeDof], cols[3 * kRodNodeDof], ncols = 0;
+      for (PetscInt d = 0; d < kRodNodeDof; ++d) rows[d] = kRodNodeDof * (rods.offset[r] + k) + d;
+      for (PetscInt j = std::max<PetscInt>(k - 1, 0); j <= std::min<PetscInt>(k + 1, M - 1); ++j) {
+        for (PetscInt d = 0; d < kRodNodeDof; ++d) {
+          cols[ncols++] = kRodNodeDof * (rods.offset[r] + j) + d;
+        }
+      }
+      PetscCall(MatSetValues(*J, kRodNodeDof, rows, ncols, cols, zeros, INSERT_VALUES));
+    }
+  }
+  PetscCall(MatAssemblyBegin(*J, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(*J, MAT_FINAL_ASSEMBLY));
+  PetscFunctionReturn(0);
+}
+
+} // namespace
+
+PetscErrorCode LocalDragFromOptions(MPI_Comm comm, LocalDrag &drag) {
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, "drag_", "Local drag model (-fluid_model none)", "Rod");
+  PetscCall(PetscOptionsReal("-translational",
+                             "Translational drag per unit length zeta_t (g/(um s)): "
+                             "dX/dt = f/(zeta_t ds)",
+                             "LocalDragFromOptions", drag.zeta_t, &drag.zeta_t, nullptr));
+  PetscCall(PetscOptionsReal("-rotational",
+                             "Rotational drag per unit length zeta_r (g um/s): "
+                             "omega = n/(zeta_r ds)",
+                             "LocalDragFromOptions", drag.zeta_r, &drag.zeta_r, nullptr));
+  PetscOptionsEnd();
+  PetscCheck(std::isfinite(drag.zeta_t) && drag.zeta_t > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-drag_translational must be positive, got %g", (double)drag.zeta_t);
+  PetscCheck(std::isfinite(drag.zeta_r) && drag.zeta_r > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-drag_rotational must be positive, got %g", (double)drag.zeta_r);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode LocalDragRHS(const RodSet &rods, const LocalDrag &drag, PetscReal t, Vec Y,
+                            Vec Ydot) {
+  std::vector<RodNodes> nodes;
+  PetscFunctionBeginUser;
+  PetscCall(RodStateGetNodes(rods, Y, nodes));
+  std::vector<RodNodes> rates(nodes.size());
+  RodLoads loads;
+  for (std::size_t r = 0; r < nodes.size(); ++r) {
+    const RodParams &p = rods.rods[r];
+    const std::size_t M = nodes[r].size();
+    loads.Resize(M);
+    loads.SetZero();
+    AddElasticLoads(p.material, p.ds, nodes[r], loads);
+    rates[r].X.resize(M);
+    rates[r].q.resize(M);
+    for (std::size_t k = 0; k < M; ++k) {
+      const bool motor = k == 0;
+      const Eigen::Vector3d omega =
+          motor ? p.motor->AngularVelocity(t) : Eigen::Vector3d(loads.n[k] / (drag.zeta_r * p.ds));
+      rates[r].X[k] =
+          motor ? Eigen::Vector3d::Zero() : Eigen::Vector3d(loads.f[k] / (drag.zeta_t * p.ds));
+      const Eigen::Vector4d qdot = QuaternionRate(omega, nodes[r].q[k]);
+      rates[r].q[k] = Eigen::Quaterniond(qdot[0], qdot[1], qdot[2], qdot[3]);
+    }
+  }
+  PetscCall(RodStateSetNodes(rods, rates, Ydot));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode RodRelax(const RodSet &rods, const LocalDrag &drag, Vec Y, const char *prefix,
+                        PetscReal *final_time, PetscInt *steps) {
+  MPI_Comm comm = PetscObjectComm((PetscObject)Y);
+  DragContext ctx{&rods, &drag};
+  TS ts;
+  Mat J;
+  ISColoring iscoloring;
+  MatColoring mc;
+  PetscFunctionBeginUser;
+  PetscCall(CreateJacobianPattern(comm, rods, &J));
+  PetscCall(MatColoringCreate(J, &mc));
+  PetscCall(MatColoringSetType(mc, MATCOLORINGSL));
+  PetscCall(MatColoringSetFromOptions(mc));
+  PetscCall(MatColoringApply(mc, &iscoloring));
+  PetscCall(MatColoringDestroy(&mc));
+  PetscCall(MatFDColoringCreate(J, iscoloring, &ctx.fdc));
+  PetscCall(MatFDColoringSetFunction(ctx.fdc,
+                                     reinterpret_cast<PetscErrorCode (*)(void)>(
+                                         reinterpret_cast<void (*)(void)>(ColoringFunction)),
+                                     &ctx));
+  PetscCall(MatFDColoringSetFromOptions(ctx.fdc));
+  PetscCall(MatFDColoringSetUp(J, iscoloring, ctx.fdc));
+  PetscCall(ISColoringDestroy(&iscoloring));
+
+  PetscCall(RodStateNormalizeAndImposeMotors(rods, 0, Y));
+  PetscCall(TSCreate(comm, &ts));
+  PetscCall(TSSetOptionsPrefix(ts, prefix));
+  PetscCall(TSSetApplicationContext(ts, &ctx));
+  PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
+  PetscCall(TSSetType(ts, TSBDF));
+  PetscCall(TSSetRHSFunction(ts, nullptr, RHSFunction, &ctx));
+  PetscCall(TSSetRHSJacobian(ts, J, J, RHSJacobian, &ctx));
+  PetscCall(TSSetPostStep(ts, PostStep));
+  PetscCall(TSSetTime(ts, 0));
+  PetscCall(TSSetTimeStep(ts, 1e-4));
+  PetscCall(TSSetMaxTime(ts, 1));
+  PetscCall(TSSetMaxSteps(ts, PETSC_MAX_INT));
+  PetscCall(TSSetExactFinalTime(ts, TS_EXACTFINALTIME_MATCHSTEP));
+  PetscCall(TSSetTolerances(ts, 1e-5, nullptr, 1e-3, nullptr));
+  PetscCall(TSSetMaxSNESFailures(ts, -1));
+  TSAdapt adapt;
+  PetscCall(TSGetAdapt(ts, &adapt));
+  PetscCall(TSAdaptSetType(adapt, TSADAPTBASIC));
+  PetscCall(TSSetFromOptions(ts));
+  PetscCall(TSSolve(ts, Y));
+  TSConvergedReason reason;
+  PetscReal t_end;
+  PetscCall(TSGetConvergedReason(ts, &reason));
+  PetscCheck(reason >= 0, comm, PETSC_ERR_NOT_CONVERGED, "rod relaxation failed: %s",
+             TSConvergedReasons[reason]);
+  PetscCall(TSGetSolveTime(ts, &t_end));
+  PetscCall(RodStateNormalizeAndImposeMotors(rods, t_end, Y));
+  if (final_time) *final_time = t_end;
+  if (steps) PetscCall(TSGetStepNumber(ts, steps));
+  PetscCall(TSDestroy(&ts));
+  PetscCall(MatFDColoringDestroy(&ctx.fdc));
+  PetscCall(MatDestroy(&J));
+  PetscFunctionReturn(0);
+}
+
+} // namespace flagella

@@ -1,0 +1,299 @@
+// A whole flagella run; the scheme is stated in simulation.hpp.
+#include "simulation.hpp"
+
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+namespace flagella {
+
+namespace {
+
+const char *const FluidModelTypes[] = {"stokes",         "navier_stokes", "none",
+                                       "FluidModelType", "FLUID_MODEL_",  nullptr};
+
+// mkdir -p
+bool MakeDirectories(const std::string &path) {
+  std::string partial;
+  std::stringstream in(path);
+  std::string part;
+  if (!path.empty() && path[0] == '/') partial = "/";
+  while (std::getline(in, part, '/')) {
+    if (part.empty()) continue;
+    partial += part + "/";
+    if (mkdir(partial.c_str(), 0755) != 0 && errno != EEXIST) return false;
+  }
+  return true;
+}
+
+} // namespace
+
+PetscErrorCode Simulation::Setup(MPI_Comm comm) {
+  PetscEnum model = (PetscEnum)params_.model;
+  char dir[PETSC_MAX_PATH_LEN];
+  PetscFunctionBeginUser;
+  comm_ = comm;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank_));
+  PetscCall(PetscStrncpy(dir, params_.output_dir.c_str(), sizeof(dir)));
+  PetscOptionsBegin(comm, nullptr, "flagella: flexible bacterial flagella in a viscous fluid",
+                    "Simulation");
+  PetscCall(PetscOptionsEnum("-fluid_model",
+                             "Fluid model: stokes, navier_stokes, or none (local drag)",
+                             "Simulation", FluidModelTypes, model, &model, nullptr));
+  PetscCall(PetscOptionsInt("-rods", "Number of flagella K (options rod0_ .. rod<K-1>_)",
+                            "Simulation", params_.rods, &params_.rods, nullptr));
+  PetscCall(PetscOptionsString("-output_dir", "Directory for the output files", "Simulation", dir,
+                               dir, sizeof(dir), nullptr));
+  PetscCall(PetscOptionsReal("-output_interval", "Simulated time between outputs (s)", "Simulation",
+                             params_.output_interval, &params_.output_interval, nullptr));
+  PetscCall(PetscOptionsReal("-max_strain",
+                             "Stop the run when a shear or stretch strain exceeds this",
+                             "Simulation", params_.max_strain, &params_.max_strain, nullptr));
+  PetscCall(PetscOptionsBool("-allow_unused_options",
+                             "Run even if some given options are never used", "Simulation",
+                             params_.allow_unused, &params_.allow_unused, nullptr));
+  PetscOptionsEnd();
+  params_.model = (FluidModelType)model;
+  params_.output_dir = dir;
+  PetscCheck(params_.rods >= 1, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-rods must be at least 1, got %" PetscInt_FMT, params_.rods);
+  PetscCheck(params_.output_interval > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-output_interval must be positive (s), got %g", (double)params_.output_interval);
+  PetscCheck(params_.max_strain > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-max_strain must be positive, got %g", (double)params_.max_strain);
+
+  // The grid is read in every model: its spacing sets the default rod spacing ds = h/2.
+  PetscCall(GridCreateFromOptions(comm, nullptr, grid_));
+  have_grid_ = true;
+  PetscCall(FluidParamsFromOptions(comm, nullptr, fluid_params_));
+  PetscCall(RodSetFromOptions(comm, params_.rods, grid_.h, rods_));
+  PetscCall(RodStateCreate(PETSC_COMM_SELF, rods_, &Y_));
+  PetscCall(RodStateSetInitial(rods_, 0, Y_));
+
+  PetscCall(TSCreate(PETSC_COMM_SELF, &ts_));
+  PetscCall(TSSetApplicationContext(ts_, this));
+  PetscCall(TSSetProblemType(ts_, TS_NONLINEAR));
+  PetscCall(TSSetType(ts_, TSEULER));
+  PetscCall(TSSetTime(ts_, 0));
+  PetscCall(TSSetTimeStep(ts_, 1e-7));
+  PetscCall(TSSetMaxTime(ts_, 1e-3));
+  PetscCall(TSSetMaxSteps(ts_, PETSC_MAX_INT));
+  PetscCall(TSSetExactFinalTime(ts_, TS_EXACTFINALTIME_MATCHSTEP));
+  PetscCall(TSSetRHSFunction(ts_, nullptr, RHSFunction, this));
+  PetscCall(TSSetPostStep(ts_, PostStep));
+  PetscCall(TSMonitorSet(ts_, Monitor, this, nullptr));
+  if (params_.model == FLUID_MODEL_NONE) {
+    PetscCall(LocalDragFromOptions(comm, drag_));
+  }
+  PetscCall(TSSetFromOptions(ts_));
+  PetscReal dt;
+  PetscCall(TSGetTimeStep(ts_, &dt));
+  PetscCheck(dt > 0 && std::isfinite(dt), comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-ts_dt must be positive (s), got %g", (double)dt);
+
+  if (params_.model != FLUID_MODEL_NONE) {
+    if (params_.model == FLUID_MODEL_STOKES) {
+      PetscCall(StokesModelCreate(grid_, fluid_params_, fluid_));
+    } else {
+      TSType type;
+      TSAdapt adapt;
+      TSAdaptType adapt_type;
+      PetscBool euler, fixed;
+      PetscCall(TSGetType(ts_, &type));
+      PetscCall(PetscStrcmp(type, TSEULER, &euler));
+      PetscCall(TSGetAdapt(ts_, &adapt));
+      PetscCall(TSAdaptGetType(adapt, &adapt_type));
+      PetscCall(PetscStrcmp(adapt_type, TSADAPTNONE, &fixed));
+      PetscCheck(euler && fixed, comm, PETSC_ERR_ARG_INCOMP,
+                 "-fluid_model navier_stokes runs the paper's scheme: it needs -ts_type euler "
+                 "with a fixed step, got -ts_type %s with -ts_adapt_type %s",
+                 type, adapt_type);
+      PetscCall(NavierStokesModelCreate(grid_, fluid_params_, dt, fluid_));
+    }
+    PetscCall(CouplingParamsFromOptions(comm, coupling_params_));
+    PetscCall(coupling_.Setup(grid_, rods_, coupling_params_, fluid_.get()));
+  }
+  PetscCall(CheckUnusedOptions());
+
+  int made = rank_ == 0 ? (MakeDirectories(params_.output_dir) ? 0 : errno) : 0;
+  PetscCallMPI(MPI_Bcast(&made, 1, MPI_INT, 0, comm));
+  PetscCheck(made == 0, comm, PETSC_ERR_FILE_OPEN,
+             "-output_dir %s: cannot create the directory (%s)", params_.output_dir.c_str(),
+             std::strerror(made));
+  PetscViewer viewer;
+  PetscCall(PetscViewerASCIIOpen(comm, (params_.output_dir + "/options.txt").c_str(), &viewer));
+  PetscCall(PetscOptionsView(nullptr, viewer));
+  PetscCall(PetscViewerDestroy(&viewer));
+  rods_series_ = TimeSeriesIndex(params_.output_dir + "/rods.pvd");
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::CheckUnusedOptions() {
+  PetscInt count;
+  char **names, **values;
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsLeftGet(nullptr, &count, &names, &values));
+  std::string list;
+  for (PetscInt i = 0; i < count; ++i) {
+    list += std::string(" -") + names[i];
+    if (values[i]) list += std::string(" ") + values[i];
+  }
+  PetscCall(PetscOptionsLeftRestore(nullptr, &count, &names, &values));
+  if (count > 0 && params_.allow_unused)
+    PetscCall(
+        PetscPrintf(comm_, "flagella: warning: options given but not used:%s\n", list.c_str()));
+  PetscCheck(count == 0 || params_.allow_unused, comm_, PETSC_ERR_ARG_WRONG,
+             "options given but never used (mistyped, or not for this scene):%s. "
+             "Add -allow_unused_options to run anyway",
+             list.c_str());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void *ctx) {
+  auto *sim = static_cast<Simulation *>(ctx);
+  PetscFunctionBeginUser;
+  if (sim->params_.model == FLUID_MODEL_NONE) {
+    PetscCall(LocalDragRHS(sim->rods_, sim->drag_, t, Y, Ydot));
+  } else {
+    PetscReal dt;
+    PetscCall(TSGetTimeStep(ts, &dt));
+    PetscCall(sim->coupling_.RHS(t, dt, Y, Ydot));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::PostStep(TS ts) {
+  Simulation *sim;
+  PetscReal t;
+  PetscInt step;
+  Vec Y;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetApplicationContext(ts, &sim));
+  PetscCall(TSGetTime(ts, &t));
+  PetscCall(TSGetStepNumber(ts, &step));
+  PetscCall(TSGetSolution(ts, &Y));
+  PetscCall(RodStateNormalizeAndImposeMotors(sim->rods_, t, Y));
+  PetscCall(sim->CheckState(step, t, Y));
+  if (sim->Stopped()) PetscCall(TSSetConvergedReason(ts, TS_CONVERGED_USER));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::CheckState(PetscInt step, PetscReal t, Vec Y) {
+  PetscFunctionBeginUser;
+  PetscCall(RodStateGetNodes(rods_, Y, nodes_));
+  std::ostringstream why;
+  for (size_t r = 0; r < nodes_.size() && why.str().empty(); ++r) {
+    for (size_t k = 0; k < nodes_[r].size(); ++k)
+      if (!nodes_[r].X[k].allFinite() || !nodes_[r].q[k].coeffs().allFinite()) {
+        why << "rod " << r << " node " << k << " has a non-finite position or orientation";
+        break;
+      }
+    if (!why.str().empty()) break;
+    const RodMaxStrain s = MaxStrains(rods_.rods[r].material, rods_.rods[r].ds, nodes_[r]);
+    const double worst = std::max({s.shear1, s.shear2, s.stretch});
+    if (!(worst <= params_.max_strain))
+      why << "rod " << r << " max strain " << worst << " (shear " << s.shear1 << ", " << s.shear2
+          << ", stretch " << s.stretch << ") exceeds -max_strain " << params_.max_strain;
+  }
+  if (!why.str().empty()) {
+    std::ostringstream msg;
+    msg.precision(6);
+    msg << "unstable at step " << step << ", t = " << t << " s: " << why.str()
+        << "; reduce -ts_dt or use a more stable -ts_type";
+    stop_reason_ = msg.str();
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::Monitor(TS ts, PetscInt step, PetscReal t, Vec Y, void *ctx) {
+  auto *sim = static_cast<Simulation *>(ctx);
+  PetscFunctionBeginUser;
+  if (sim->Stopped()) PetscFunctionReturn(0);
+  const double wall = MPI_Wtime();
+  if (step == 0) sim->wall_start_ = sim->wall_last_progress_ = wall;
+  if (t >= sim->next_output_ - 1e-9 * sim->params_.output_interval) {
+    PetscCall(sim->WriteOutput(step, t, Y));
+    while (sim->next_output_ <= t + 1e-9 * sim->params_.output_interval)
+      sim->next_output_ += sim->params_.output_interval;
+  }
+  if (step > 0 && wall - sim->wall_last_progress_ >= 5) {
+    PetscReal dt, t_max;
+    PetscCall(TSGetTimeStep(ts, &dt));
+    PetscCall(TSGetMaxTime(ts, &t_max));
+    const double per_step = (wall - sim->wall_start_) / step;
+    const double eta = per_step * (t_max - t) / dt;
+    PetscCall(PetscPrintf(sim->comm_,
+                          "step %" PetscInt_FMT "  t %.6e s  dt %.3e s  %5.1f%%  %.3e s/step  "
+                          "ETA %.0f s\n",
+                          step, (double)t, (double)dt, 100 * t / t_max, per_step, eta));
+    sim->wall_last_progress_ = wall;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::WriteOutput(PetscInt step, PetscReal t, Vec Y) {
+  PetscFunctionBeginUser;
+  PetscCall(RodStateGetNodes(rods_, Y, nodes_));
+  if (params_.model == FLUID_MODEL_NONE) {
+    loads_.resize(nodes_.size());
+    for (size_t r = 0; r < nodes_.size(); ++r) {
+      loads_[r].Resize(nodes_[r].size());
+      loads_[r].SetZero();
+      AddElasticLoads(rods_.rods[r].material, rods_.rods[r].ds, nodes_[r], loads_[r]);
+    }
+  } else {
+    coupling_.ComputeLoads(t, nodes_, loads_);
+  }
+  if (rank_ == 0) {
+    RodPolyData data;
+    std::vector<Eigen::Vector3d> D[3], f, n, V;
+    const auto &velocities = coupling_.Velocities();
+    for (size_t r = 0; r < nodes_.size(); ++r)
+      for (size_t k = 0; k < nodes_[r].size(); ++k) {
+        data.X.push_back(nodes_[r].X[k]);
+        data.rod.push_back((int)r);
+        const Eigen::Matrix3d triad = TriadFromQuaternion(nodes_[r].q[k]);
+        for (int i = 0; i < 3; ++i) D[i].push_back(triad.col(i));
+        f.push_back(loads_[r].f[k]);
+        n.push_back(loads_[r].n[k]);
+        V.push_back(r < velocities.size() && k < velocities[r].V.size() ? velocities[r].V[k]
+                                                                        : Eigen::Vector3d::Zero());
+      }
+    data.vectors = {{"D1", D[0]}, {"D2", D[1]},  {"D3", D[2]},
+                    {"force", f}, {"torque", n}, {"velocity", V}};
+    const std::string name = "rods_" + std::to_string(step) + ".vtp";
+    PetscCheck(WriteRodPolyData(params_.output_dir + "/" + name, data), PETSC_COMM_SELF,
+               PETSC_ERR_FILE_WRITE, "cannot write %s/%s", params_.output_dir.c_str(),
+               name.c_str());
+    rods_series_.Add(t, name);
+    PetscCheck(rods_series_.Write(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+               "cannot write %s/rods.pvd", params_.output_dir.c_str());
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::Run() {
+  PetscFunctionBeginUser;
+  PetscCall(TSSolve(ts_, Y_));
+  if (Stopped()) PetscCall(PetscPrintf(comm_, "flagella: %s\n", stop_reason_.c_str()));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::Destroy() {
+  PetscFunctionBeginUser;
+  PetscCall(TSDestroy(&ts_));
+  PetscCall(VecDestroy(&Y_));
+  if (fluid_) {
+    PetscCall(coupling_.Destroy());
+    PetscCall(fluid_->Destroy());
+    fluid_.reset();
+  }
+  if (have_grid_) PetscCall(GridDestroy(grid_));
+  have_grid_ = false;
+  PetscFunctionReturn(0);
+}
+
+} // namespace flagella

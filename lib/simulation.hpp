@@ -1,0 +1,82 @@
+// A whole flagella run: fluid grid, fluid model, rods, IB coupling, time stepping, output.
+//
+// The Lagrangian state (rod.hpp) is integrated by a PETSc TS, every rank holding the whole
+// state. The right-hand side depends on -fluid_model:
+//   stokes         dY/dt = G(t, Y) of the IB coupling (coupling.hpp), any TS type;
+//   navier_stokes  the paper's scheme: forces at X^n, one fluid step, interpolate u^{n+1} at
+//                  X^n, move the rods; this is -ts_type euler with the fluid step inside the
+//                  right-hand side (so no other TS type is accepted);
+//   none           the local drag model (rod_drag.hpp), no grid.
+// After each step the quaternions are renormalized and the motor nodes imposed; a step that
+// produces a non-finite value, or a strain above -max_strain, stops the run.
+#pragma once
+
+#include "coupling.hpp"
+#include "rod_drag.hpp"
+#include "vtk_output.hpp"
+
+#include <petscts.h>
+
+#include <memory>
+#include <string>
+
+namespace flagella {
+
+enum FluidModelType { FLUID_MODEL_STOKES, FLUID_MODEL_NAVIER_STOKES, FLUID_MODEL_NONE };
+
+struct SimulationParams {
+  FluidModelType model = FLUID_MODEL_STOKES;
+  PetscInt rods = 1;
+  std::string output_dir = "output";
+  PetscReal output_interval = 1e-3; // simulated s between outputs
+  PetscReal max_strain = 0.05;
+  PetscBool allow_unused = PETSC_FALSE;
+};
+
+class Simulation {
+public:
+  // Reads every option, validates it, and builds the run (no output is written yet).
+  PetscErrorCode Setup(MPI_Comm comm);
+  // Integrates to -ts_max_time, writing output. Returns 0 also when the run stopped on an
+  // instability; Stopped() then tells why.
+  PetscErrorCode Run();
+  PetscErrorCode Destroy();
+
+  bool Stopped() const { return !stop_reason_.empty(); }
+  const std::string &StopReason() const { return stop_reason_; }
+  const RodSet &Rods() const { return rods_; }
+  Vec State() const { return Y_; }
+  TS Stepper() const { return ts_; }
+  IBCoupling &Coupling() { return coupling_; }
+  const SimulationParams &Params() const { return params_; }
+
+private:
+  static PetscErrorCode RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void *ctx);
+  static PetscErrorCode PostStep(TS ts);
+  static PetscErrorCode Monitor(TS ts, PetscInt step, PetscReal t, Vec Y, void *ctx);
+  PetscErrorCode CheckUnusedOptions();
+  PetscErrorCode WriteOutput(PetscInt step, PetscReal t, Vec Y);
+  PetscErrorCode CheckState(PetscInt step, PetscReal t, Vec Y);
+
+  MPI_Comm comm_ = MPI_COMM_NULL;
+  PetscMPIInt rank_ = 0;
+  SimulationParams params_;
+  Grid grid_;
+  bool have_grid_ = false;
+  FluidParams fluid_params_;
+  std::unique_ptr<FluidModel> fluid_;
+  RodSet rods_;
+  CouplingParams coupling_params_;
+  IBCoupling coupling_;
+  LocalDrag drag_;
+  TS ts_ = nullptr;
+  Vec Y_ = nullptr;
+  TimeSeriesIndex rods_series_{""};
+  PetscReal next_output_ = 0;
+  std::string stop_reason_;
+  double wall_start_ = 0, wall_last_progress_ = 0;
+  std::vector<RodNodes> nodes_;
+  std::vector<RodLoads> loads_;
+};
+
+} // namespace flagella
