@@ -83,12 +83,12 @@ PetscErrorCode ReadRodOptions(MPI_Comm comm, const char *prefix, const char *tit
   PetscCall(PetscOptionsEnum("-twist_energy", "Twist energy: standard or double_well (eq. 11)",
                              "RodSetFromOptions", TwistEnergyTypes, v.twist_energy, &v.twist_energy,
                              nullptr));
-  PetscCall(PetscOptionsRealArray("-motor_position", "Motor node position x,y,z (um)",
-                                  "RodSetFromOptions", position, &position_option.n,
-                                  &position_option.set));
-  PetscCall(PetscOptionsRealArray("-motor_axis",
-                                  "Motor axis x,y,z (D3 of the motor node; normalized)",
-                                  "RodSetFromOptions", axis, &axis_option.n, &axis_option.set));
+  PetscCall(PetscOptionsRealArray(
+      "-motor_position", "Motor node position x,y,z (um), default 0,0,0", "RodSetFromOptions",
+      position, &position_option.n, &position_option.set));
+  PetscCall(PetscOptionsRealArray(
+      "-motor_axis", "Motor axis x,y,z (D3 of the motor node; normalized), default 0,0,1",
+      "RodSetFromOptions", axis, &axis_option.n, &axis_option.set));
   PetscCall(PetscOptionsReal("-motor_frequency",
                              "Motor rate (Hz); > 0 counterclockwise seen from the free end",
                              "RodSetFromOptions", v.motor_frequency, &v.motor_frequency, nullptr));

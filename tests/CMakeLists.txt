@@ -36,7 +36,8 @@ flagella_add_test(ib_transfer_np2 EXE test_ib NP 2 LABELS unit)
 flagella_add_executable(test_repulsion test_repulsion.cpp)
 flagella_add_test(repulsion EXE test_repulsion LABELS unit)
 
-flagella_add_executable(test_rod test_rod_kernels.cpp)
+flagella_add_executable(test_rod test_rod_kernels.cpp test_rod.cpp)
+target_compile_definitions(test_rod PRIVATE FLAGELLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 flagella_add_test(rod EXE test_rod LABELS unit)
 
 flagella_add_executable(test_vtk_output test_vtk_output.cpp)
@@ -51,3 +52,7 @@ foreach(part stokes_convergence:StokesConvergence.* stokes_agreement:StokesAgree
   flagella_add_test(fluid_${suffix} EXE test_fluid LABELS unit ARGS --gtest_filter=${filter})
   flagella_add_test(fluid_${suffix}_np2 EXE test_fluid NP 2 LABELS unit ARGS --gtest_filter=${filter})
 endforeach()
+
+flagella_add_executable(test_coupling test_coupling.cpp)
+flagella_add_test(coupling EXE test_coupling LABELS unit)
+flagella_add_test(coupling_np2 EXE test_coupling NP 2 LABELS unit)

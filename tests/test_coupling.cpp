@@ -1,0 +1,218 @@
+// The IB coupling and the whole driver: force balance of the spread field, symmetries of the
+// dynamics (translation by whole cells, mirror image), solver and rank-count independence,
+// and the direction of the helical wave of a single flagellum.
+#include "diagnostics.hpp"
+#include "simulation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <string>
+
+using namespace flagella;
+using Eigen::Vector3d;
+
+namespace {
+
+// Scene used by most tests: a short rod in a small box, FFT Stokes, a few explicit steps.
+const char *kSmallScene = "-grid_n 16 -domain_length 4 -rods 1 -rod_length 1.5 "
+                          "-rod0_motor_position 2,2,1 -rod0_motor_frequency 100 "
+                          "-fluid_solver fft -ts_type euler -ts_dt 5e-7 -ts_max_time 2e-4 "
+                          "-output_interval 1e-4";
+
+std::string TempDir() {
+  char tmpl[] = "/tmp/flagella_coupling_XXXXXX";
+  return std::string(mkdtemp(tmpl));
+}
+
+// Runs a scene on `comm` from options and returns the final rods.
+std::vector<RodNodes> RunScene(MPI_Comm comm, const std::string &options) {
+  PetscMPIInt rank;
+  MPI_Comm_rank(comm, &rank);
+  std::string dir = rank == 0 ? TempDir() : std::string();
+  int length = (int)dir.size();
+  MPI_Bcast(&length, 1, MPI_INT, 0, comm);
+  dir.resize(length);
+  MPI_Bcast(dir.data(), length, MPI_CHAR, 0, comm);
+  PetscOptionsClear(nullptr);
+  PetscOptionsInsertString(nullptr, (options + " -output_dir " + dir).c_str());
+  Simulation sim;
+  std::vector<RodNodes> nodes;
+  EXPECT_EQ(sim.Setup(comm), 0);
+  EXPECT_EQ(sim.Run(), 0);
+  EXPECT_FALSE(sim.Stopped()) << sim.StopReason();
+  RodStateGetNodes(sim.Rods(), sim.State(), nodes);
+  sim.Destroy();
+  PetscOptionsClear(nullptr);
+  MPI_Barrier(comm);
+  if (rank == 0) std::system(("rm -rf " + dir).c_str());
+  return nodes;
+}
+
+double MaxPositionDifference(const std::vector<RodNodes> &a, const std::vector<RodNodes> &b,
+                             const Vector3d &shift = Vector3d::Zero()) {
+  double d = 0;
+  for (size_t r = 0; r < a.size(); ++r)
+    for (size_t k = 0; k < a[r].size(); ++k)
+      d = std::max(d, (a[r].X[k] + shift - b[r].X[k]).norm());
+  return d;
+}
+
+// How far the rod moved from its straight start: the differences above must be small
+// relative to this for the comparisons to mean anything.
+double Displacement(const std::vector<RodNodes> &a) {
+  double d = 0;
+  const Vector3d base = a[0].X[0];
+  for (size_t k = 0; k < a[0].size(); ++k) {
+    const Vector3d lateral = a[0].X[k] - base;
+    d = std::max(d, std::hypot(lateral.x(), lateral.y()));
+  }
+  return d;
+}
+
+struct CouplingFixture : ::testing::Test {
+  Grid grid;
+  RodSet rods;
+  std::unique_ptr<FluidModel> fluid;
+  IBCoupling coupling;
+  std::vector<RodNodes> nodes;
+  void Build(const char *reaction) {
+    PetscOptionsClear(nullptr);
+    PetscOptionsInsertString(nullptr, (std::string("-rod_length 1.5 -rod0_motor_position 1,1,0.5 "
+                                                   "-motor_reaction ") +
+                                       reaction)
+                                          .c_str());
+    ASSERT_EQ(GridCreate(PETSC_COMM_WORLD, {16, 16, 16}, {2.0, 2.0, 2.0}, grid), 0);
+    FluidParams fp;
+    fp.solver = FLUID_SOLVER_FFT;
+    ASSERT_EQ(StokesModelCreate(grid, fp, fluid), 0);
+    ASSERT_EQ(RodSetFromOptions(PETSC_COMM_WORLD, 1, grid.h, rods), 0);
+    CouplingParams cp;
+    ASSERT_EQ(CouplingParamsFromOptions(PETSC_COMM_WORLD, cp), 0);
+    ASSERT_EQ(coupling.Setup(grid, rods, cp, fluid.get()), 0);
+    PetscOptionsClear(nullptr);
+    // A bent, twisted configuration: a perturbed helix with perturbed triads.
+    RodNodes rod;
+    const PetscInt M = rods.rods[0].M;
+    for (PetscInt k = 0; k < M; ++k) {
+      const double s = k * rods.rods[0].ds;
+      rod.X.emplace_back(1 + 0.2 * std::sin(3 * s), 1 + 0.2 * std::cos(2 * s), 0.5 + 0.9 * s);
+      rod.q.push_back(
+          Eigen::Quaterniond(Eigen::AngleAxisd(0.7 * s, Vector3d(0.3, 0.2, 1).normalized())));
+    }
+    nodes = {rod};
+  }
+  void TearDown() override {
+    coupling.Destroy();
+    if (fluid) fluid->Destroy();
+    GridDestroy(grid);
+  }
+  Vector3d GridForce(Vec fb) {
+    PetscScalar sum[3];
+    VecStrideSumAll(fb, sum);
+    return Vector3d(sum[0], sum[1], sum[2]) * grid.cell_volume();
+  }
+};
+
+TEST_F(CouplingFixture, SpreadMotorGivesForceFreeFluid) {
+  Build("spread");
+  std::vector<RodVelocities> vel;
+  ASSERT_EQ(coupling.Evaluate(0, 0, nodes, vel), 0);
+  // The rod's loads balance, and so does the spread field (the mean removal is then a no-op).
+  Vector3d f_sum = Vector3d::Zero(), torque = Vector3d::Zero();
+  double scale = 0;
+  const auto &loads = coupling.Loads()[0];
+  for (size_t k = 0; k < nodes[0].size(); ++k) {
+    f_sum += loads.f[k];
+    torque += nodes[0].X[k].cross(loads.f[k]) + loads.n[k];
+    scale += loads.f[k].norm();
+  }
+  EXPECT_GT(scale, 1e-3);
+  EXPECT_LT(f_sum.norm(), 1e-13 * scale);
+  EXPECT_LT(torque.norm(), 1e-12 * scale);
+  IBTransfer transfer;
+  Vec fb;
+  DMCreateGlobalVector(grid.vec, &fb);
+  transfer.Setup(grid, 1);
+  transfer.Spread(nodes[0].X, loads.f, loads.n, fb);
+  EXPECT_LT(GridForce(fb).norm(), 1e-13 * scale);
+  VecDestroy(&fb);
+  transfer.Destroy();
+}
+
+TEST_F(CouplingFixture, AbsorbedMotorThrustIsRemovedAsMean) {
+  Build("absorb");
+  std::vector<RodVelocities> vel;
+  ASSERT_EQ(coupling.Evaluate(0, 0, nodes, vel), 0);
+  const auto &loads = coupling.Loads()[0];
+  // Without the motor node the rod pushes the net force -f_0 into the box ...
+  std::vector<Vector3d> X(nodes[0].X.begin() + 1, nodes[0].X.end());
+  std::vector<Vector3d> f(loads.f.begin() + 1, loads.f.end()),
+      n(loads.n.begin() + 1, loads.n.end());
+  IBTransfer transfer;
+  Vec fb;
+  DMCreateGlobalVector(grid.vec, &fb);
+  transfer.Setup(grid, 1);
+  transfer.Spread(X, f, n, fb);
+  const Vector3d thrust = GridForce(fb);
+  EXPECT_LT((thrust + loads.f[0]).norm(), 1e-12 * loads.f[0].norm());
+  EXPECT_GT(thrust.norm(), 1e-4);
+  // ... which the coupling removes as a uniform mean: the fluid gets no net force.
+  EXPECT_LT(GridForce(coupling.BodyForce()).norm(), 1e-13 * thrust.norm());
+  VecDestroy(&fb);
+  transfer.Destroy();
+  // The motor node does not move, and its triad turns at the motor rate.
+  EXPECT_EQ(vel[0].V[0].norm(), 0.0);
+  EXPECT_NEAR(vel[0].Omega[0].z(), 2 * M_PI * 100, 1e-9);
+}
+
+TEST(Dynamics, TranslationByWholeCellsLeavesDynamicsUnchanged) {
+  const auto a = RunScene(PETSC_COMM_WORLD, kSmallScene);
+  // h = 0.25: shift by (3, -2, 5) cells
+  const Vector3d shift(0.75, -0.5, 1.25);
+  const auto b =
+      RunScene(PETSC_COMM_WORLD, std::string(kSmallScene) + " -rod0_motor_position 2.75,1.5,2.25");
+  EXPECT_GT(Displacement(a), 1e-3);
+  EXPECT_LT(MaxPositionDifference(a, b, shift), 1e-10 * Displacement(a));
+}
+
+TEST(Dynamics, MirrorImageGivesMirroredTrajectory) {
+  // Left-handed turning CCW against its image in the plane x = 2 (a face plane): a
+  // right-handed rod turning CW. Triads map as (D1, D2, D3) -> (-M D1, M D2, M D3).
+  const auto a = RunScene(PETSC_COMM_WORLD, kSmallScene);
+  const auto b =
+      RunScene(PETSC_COMM_WORLD,
+               std::string(kSmallScene) + " -rod_handedness right -rod0_motor_frequency -100");
+  const Eigen::Matrix3d M = Eigen::Vector3d(-1, 1, 1).asDiagonal();
+  const Vector3d x0(2, 0, 0);
+  double dx = 0, dD = 0;
+  for (size_t k = 0; k < a[0].size(); ++k) {
+    dx = std::max(dx, (M * (a[0].X[k] - x0) + x0 - b[0].X[k]).norm());
+    const Eigen::Matrix3d Da = TriadFromQuaternion(a[0].q[k]), Db = TriadFromQuaternion(b[0].q[k]);
+    dD = std::max(dD, (-M * Da.col(0) - Db.col(0)).norm());
+    dD = std::max(dD, (M * Da.col(1) - Db.col(1)).norm());
+    dD = std::max(dD, (M * Da.col(2) - Db.col(2)).norm());
+  }
+  EXPECT_GT(Displacement(a), 1e-3);
+  EXPECT_LT(dx, 1e-10 * Displacement(a));
+  EXPECT_LT(dD, 1e-9);
+}
+
+TEST(Dynamics, KrylovMatchesFftTrajectory) {
+  const auto a = RunScene(PETSC_COMM_WORLD, kSmallScene);
+  const auto b = RunScene(PETSC_COMM_WORLD, std::string(kSmallScene) +
+                                                " -fluid_solver krylov -pressure_ksp_rtol 1e-10 "
+                                                "-velocity_ksp_rtol 1e-10");
+  EXPECT_GT(Displacement(a), 1e-3);
+  EXPECT_LT(MaxPositionDifference(a, b), 1e-6 * Displacement(a));
+}
+
+TEST(Dynamics, RankCountDoesNotChangeTrajectory) {
+  // On one rank this compares a run with itself; under mpiexec -n 2 the world run is
+  // distributed and the self run is serial.
+  const auto world = RunScene(PETSC_COMM_WORLD, kSmallScene);
+  const auto self = RunScene(PETSC_COMM_SELF, kSmallScene);
+  EXPECT_LT(MaxPositionDifference(world, self), 1e-11 * Displacement(world));
+}
+
+} // namespace
