@@ -8,29 +8,22 @@ namespace flagella {
 
 namespace {
 
-struct DragContext {
-  const RodSet *rods;
-  const LocalDrag *drag;
-  PetscReal t = 0;             // time at which the coloring Jacobian evaluates G
-  MatFDColoring fdc = nullptr; // finite differences with coloring of G
-};
-
 PetscErrorCode RHSFunction(TS, PetscReal t, Vec Y, Vec Ydot, void *ctx) {
-  const DragContext *c = static_cast<const DragContext *>(ctx);
+  const LocalDragProblem *c = static_cast<const LocalDragProblem *>(ctx);
   PetscFunctionBeginUser;
   PetscCall(LocalDragRHS(*c->rods, *c->drag, t, Y, Ydot));
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode ColoringFunction(void *, Vec Y, Vec Ydot, void *ctx) {
-  const DragContext *c = static_cast<const DragContext *>(ctx);
+  const LocalDragProblem *c = static_cast<const LocalDragProblem *>(ctx);
   PetscFunctionBeginUser;
   PetscCall(LocalDragRHS(*c->rods, *c->drag, c->t, Y, Ydot));
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode RHSJacobian(TS, PetscReal t, Vec Y, Mat A, Mat B, void *ctx) {
-  DragContext *c = static_cast<DragContext *>(ctx);
+  LocalDragProblem *c = static_cast<LocalDragProblem *>(ctx);
   PetscFunctionBeginUser;
   c->t = t;
   PetscCall(MatFDColoringApply(B, c->fdc, Y, nullptr));
@@ -38,18 +31,6 @@ PetscErrorCode RHSJacobian(TS, PetscReal t, Vec Y, Mat A, Mat B, void *ctx) {
     PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
   }
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode PostStep(TS ts) {
-  DragContext *c;
-  Vec Y;
-  PetscReal t;
-  PetscFunctionBeginUser;
-  PetscCall(TSGetApplicationContext(ts, &c));
-  PetscCall(TSGetSolution(ts, &Y));
-  PetscCall(TSGetTime(ts, &t));
-  PetscCall(RodStateNormalizeAndImposeMotors(*c->rods, t, Y));
   PetscFunctionReturn(0);
 }
 
@@ -131,39 +112,69 @@ PetscErrorCode LocalDragRHS(const RodSet &rods, const LocalDrag &drag, PetscReal
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode RodRelax(const RodSet &rods, const LocalDrag &drag, Vec Y, const char *prefix,
-                        PetscReal *final_time, PetscInt *steps) {
-  MPI_Comm comm = PetscObjectComm((PetscObject)Y);
-  DragContext ctx{&rods, &drag};
-  TS ts;
-  Mat J;
+PetscErrorCode LocalDragPostStep(TS ts) {
+  LocalDragProblem *c;
+  Vec Y;
+  PetscReal t;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetApplicationContext(ts, &c));
+  PetscCall(TSGetSolution(ts, &Y));
+  PetscCall(TSGetTime(ts, &t));
+  PetscCall(RodStateNormalizeAndImposeMotors(*c->rods, t, Y));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode LocalDragSetUpTS(TS ts, LocalDragProblem &problem) {
+  MPI_Comm comm = PetscObjectComm((PetscObject)ts);
   ISColoring iscoloring;
   MatColoring mc;
   PetscFunctionBeginUser;
-  PetscCall(CreateJacobianPattern(comm, rods, &J));
-  PetscCall(MatColoringCreate(J, &mc));
+  PetscCall(CreateJacobianPattern(comm, *problem.rods, &problem.J));
+  PetscCall(MatColoringCreate(problem.J, &mc));
   PetscCall(MatColoringSetType(mc, MATCOLORINGSL));
   PetscCall(MatColoringSetFromOptions(mc));
   PetscCall(MatColoringApply(mc, &iscoloring));
   PetscCall(MatColoringDestroy(&mc));
-  PetscCall(MatFDColoringCreate(J, iscoloring, &ctx.fdc));
-  PetscCall(MatFDColoringSetFunction(ctx.fdc,
+  PetscCall(MatFDColoringCreate(problem.J, iscoloring, &problem.fdc));
+  PetscCall(MatFDColoringSetFunction(problem.fdc,
                                      reinterpret_cast<PetscErrorCode (*)(void)>(
                                          reinterpret_cast<void (*)(void)>(ColoringFunction)),
-                                     &ctx));
-  PetscCall(MatFDColoringSetFromOptions(ctx.fdc));
-  PetscCall(MatFDColoringSetUp(J, iscoloring, ctx.fdc));
+                                     &problem));
+  PetscCall(MatFDColoringSetFromOptions(problem.fdc));
+  PetscCall(MatFDColoringSetUp(problem.J, iscoloring, problem.fdc));
   PetscCall(ISColoringDestroy(&iscoloring));
 
+  PetscCall(TSSetApplicationContext(ts, &problem));
+  PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
+  PetscCall(TSSetRHSFunction(ts, nullptr, RHSFunction, &problem));
+  PetscCall(TSSetRHSJacobian(ts, problem.J, problem.J, RHSJacobian, &problem));
+  PetscCall(TSSetPostStep(ts, LocalDragPostStep));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode LocalDragProblemDestroy(LocalDragProblem &problem) {
+  PetscFunctionBeginUser;
+  PetscCall(MatFDColoringDestroy(&problem.fdc));
+  PetscCall(MatDestroy(&problem.J));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode RodRelax(const RodSet &rods, const LocalDrag &drag, Vec Y, const char *prefix,
+                        PetscReal *final_time, PetscInt *steps) {
+  MPI_Comm comm = PetscObjectComm((PetscObject)Y);
+  LocalDragProblem problem;
+  problem.rods = &rods;
+  problem.drag = &drag;
+  TS ts;
+  TSAdapt adapt;
+  TSConvergedReason reason;
+  PetscReal t_end;
+  PetscFunctionBeginUser;
   PetscCall(RodStateNormalizeAndImposeMotors(rods, 0, Y));
   PetscCall(TSCreate(comm, &ts));
   PetscCall(TSSetOptionsPrefix(ts, prefix));
-  PetscCall(TSSetApplicationContext(ts, &ctx));
-  PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
+  PetscCall(LocalDragSetUpTS(ts, problem));
   PetscCall(TSSetType(ts, TSBDF));
-  PetscCall(TSSetRHSFunction(ts, nullptr, RHSFunction, &ctx));
-  PetscCall(TSSetRHSJacobian(ts, J, J, RHSJacobian, &ctx));
-  PetscCall(TSSetPostStep(ts, PostStep));
   PetscCall(TSSetTime(ts, 0));
   PetscCall(TSSetTimeStep(ts, 1e-4));
   PetscCall(TSSetMaxTime(ts, 1));
@@ -171,13 +182,10 @@ PetscErrorCode RodRelax(const RodSet &rods, const LocalDrag &drag, Vec Y, const 
   PetscCall(TSSetExactFinalTime(ts, TS_EXACTFINALTIME_MATCHSTEP));
   PetscCall(TSSetTolerances(ts, 1e-5, nullptr, 1e-3, nullptr));
   PetscCall(TSSetMaxSNESFailures(ts, -1));
-  TSAdapt adapt;
   PetscCall(TSGetAdapt(ts, &adapt));
   PetscCall(TSAdaptSetType(adapt, TSADAPTBASIC));
   PetscCall(TSSetFromOptions(ts));
   PetscCall(TSSolve(ts, Y));
-  TSConvergedReason reason;
-  PetscReal t_end;
   PetscCall(TSGetConvergedReason(ts, &reason));
   PetscCheck(reason >= 0, comm, PETSC_ERR_NOT_CONVERGED, "rod relaxation failed: %s",
              TSConvergedReasons[reason]);
@@ -186,8 +194,7 @@ PetscErrorCode RodRelax(const RodSet &rods, const LocalDrag &drag, Vec Y, const 
   if (final_time) *final_time = t_end;
   if (steps) PetscCall(TSGetStepNumber(ts, steps));
   PetscCall(TSDestroy(&ts));
-  PetscCall(MatFDColoringDestroy(&ctx.fdc));
-  PetscCall(MatDestroy(&J));
+  PetscCall(LocalDragProblemDestroy(problem));
   PetscFunctionReturn(0);
 }
 

@@ -30,11 +30,27 @@ PetscErrorCode LocalDragFromOptions(MPI_Comm comm, LocalDrag &drag);
 PetscErrorCode LocalDragRHS(const RodSet &rods, const LocalDrag &drag, PetscReal t, Vec Y,
                             Vec Ydot);
 
+// What a TS needs for the drag model; it must outlive the TS it is set on.
+struct LocalDragProblem {
+  const RodSet *rods = nullptr;
+  const LocalDrag *drag = nullptr;
+  PetscReal t = 0;             // time at which the coloring Jacobian evaluates G
+  Mat J = nullptr;             // block-tridiagonal Jacobian of G
+  MatFDColoring fdc = nullptr; // its finite-difference coloring
+};
+
+// Sets on `ts` (application context = problem): the RHS G, the RHS Jacobian by finite
+// differences with coloring on the block-tridiagonal pattern (7x7 blocks, node k couples to
+// k-1..k+1), used by implicit types, and LocalDragPostStep. Type, steps and
+// TSSetFromOptions are left to the caller.
+PetscErrorCode LocalDragSetUpTS(TS ts, LocalDragProblem &problem);
+// The post-step hook: renormalizes the quaternions and imposes the motor nodes at the TS time.
+PetscErrorCode LocalDragPostStep(TS ts);
+PetscErrorCode LocalDragProblemDestroy(LocalDragProblem &problem);
+
 // Integrates the drag model from time 0 to -ts_max_time, starting from and overwriting Y.
-// Creates a TS on Y's communicator with the RHS above, a Jacobian by finite differences with
-// coloring on the block-tridiagonal pattern (7x7 blocks, node k couples to k-1..k+1) for
-// implicit types, the renormalizing / motor post-step, and calls TSSetFromOptions (with
-// `prefix`, which may be null), so every -ts_*, -snes_*, -ksp_*, -pc_* flag applies.
+// Creates a TS on Y's communicator, LocalDragSetUpTS, then TSSetFromOptions (with `prefix`,
+// which may be null), so every -ts_*, -snes_*, -ksp_*, -pc_* flag applies.
 // Defaults: -ts_type bdf (order 2) -ts_adapt_type basic -ts_rtol 1e-3 -ts_atol 1e-5
 // -ts_dt 1e-4 -ts_max_time 1 -ts_exact_final_time matchstep -ts_max_snes_failures -1 (a failed
 // Newton solve retries with a smaller step). The elastic modes are stiff (stretch and shear

@@ -54,5 +54,6 @@ foreach(part stokes_convergence:StokesConvergence.* stokes_agreement:StokesAgree
 endforeach()
 
 flagella_add_executable(test_coupling test_coupling.cpp)
-flagella_add_test(coupling EXE test_coupling LABELS unit)
-flagella_add_test(coupling_np2 EXE test_coupling NP 2 LABELS unit)
+flagella_add_test(coupling EXE test_coupling LABELS unit ARGS --gtest_filter=-Regression.*)
+flagella_add_test(coupling_wave_direction EXE test_coupling LABELS regression ARGS --gtest_filter=Regression.*)
+flagella_add_test(coupling_np2 EXE test_coupling NP 2 LABELS unit ARGS --gtest_filter=-Regression.*)

@@ -216,3 +216,50 @@ TEST(Dynamics, RankCountDoesNotChangeTrajectory) {
 }
 
 } // namespace
+
+namespace {
+
+// Signed speed of the helical wave over the distal half of a single flagellum, averaged over
+// the last `samples` outputs of a run of a 3 um left-handed rod turning at `frequency` Hz.
+double DistalWaveSpeed(double frequency) {
+  std::string dir = TempDir();
+  PetscOptionsClear(nullptr);
+  const std::string options =
+      "-grid_n 16 -domain_length 5 -rods 1 -rod_length 3 -rod0_motor_position 2.5,2.5,1 "
+      "-fluid_solver fft -ts_type euler -ts_dt 2e-6 -ts_max_time 8e-3 -output_interval 1e-3 "
+      "-rod0_motor_frequency " +
+      std::to_string(frequency) + " -output_dir " + dir;
+  PetscOptionsInsertString(nullptr, options.c_str());
+  Simulation sim;
+  EXPECT_EQ(sim.Setup(PETSC_COMM_SELF), 0);
+  // Sample the wave at a few times after the rod has coiled (t > 4 ms).
+  double sum = 0;
+  int samples = 0;
+  for (double t_end : {5e-3, 6e-3, 7e-3, 8e-3}) {
+    TSSetMaxTime(sim.Stepper(), t_end);
+    EXPECT_EQ(sim.Run(), 0);
+    EXPECT_FALSE(sim.Stopped()) << sim.StopReason();
+    std::vector<RodNodes> nodes;
+    RodStateGetNodes(sim.Rods(), sim.State(), nodes);
+    const auto &V = sim.Coupling().Velocities()[0].V;
+    const size_t M = nodes[0].size();
+    const HelicalWave w = MeasureHelicalWave(nodes[0].X, V, M / 2, M - 1);
+    EXPECT_EQ(w.handedness, -1);
+    sum += w.speed;
+    ++samples;
+  }
+  sim.Destroy();
+  PetscOptionsClear(nullptr);
+  std::system(("rm -rf " + dir).c_str());
+  return sum / samples;
+}
+
+TEST(Regression, WaveTravelsAwayFromMotorForLeftHandedCcwTowardForCw) {
+  const double ccw = DistalWaveSpeed(100), cw = DistalWaveSpeed(-100);
+  // A rigidly rotating helix with 2.5 um of arc per turn at 100 Hz has |c| = 250 um/s.
+  EXPECT_GT(ccw, 50) << "left-handed CCW: the wave must travel away from the motor";
+  EXPECT_LT(cw, -50) << "left-handed CW: the wave must travel toward the motor";
+  std::printf("wave speed: CCW %.1f um/s, CW %.1f um/s\n", ccw, cw);
+}
+
+} // namespace
