@@ -61,7 +61,8 @@ PetscErrorCode GridCreate(MPI_Comm comm, std::array<PetscInt, 3> n, std::array<P
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode GridCreateFromOptions(MPI_Comm comm, const char *prefix, Grid &grid) {
+PetscErrorCode GridSizeFromOptions(MPI_Comm comm, const char *prefix, std::array<PetscInt, 3> &size,
+                                   std::array<PetscReal, 3> &edge) {
   PetscInt n[3] = {128, 128, 128}, nn = 3;
   PetscReal length[3] = {10, 10, 10};
   PetscInt nl = 3;
@@ -80,7 +81,17 @@ PetscErrorCode GridCreateFromOptions(MPI_Comm comm, const char *prefix, Grid &gr
              "-domain_length: give 1 or 3 values, got %" PetscInt_FMT, nl);
   if (set_n && nn == 1) n[1] = n[2] = n[0];
   if (set_l && nl == 1) length[1] = length[2] = length[0];
-  PetscCall(GridCreate(comm, {n[0], n[1], n[2]}, {length[0], length[1], length[2]}, grid));
+  size = {n[0], n[1], n[2]};
+  edge = {length[0], length[1], length[2]};
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode GridCreateFromOptions(MPI_Comm comm, const char *prefix, Grid &grid) {
+  std::array<PetscInt, 3> n;
+  std::array<PetscReal, 3> length;
+  PetscFunctionBeginUser;
+  PetscCall(GridSizeFromOptions(comm, prefix, n, length));
+  PetscCall(GridCreate(comm, n, length, grid));
   PetscFunctionReturn(0);
 }
 

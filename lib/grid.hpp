@@ -44,7 +44,10 @@ struct Grid {
 PetscErrorCode GridCreate(MPI_Comm comm, std::array<PetscInt, 3> n, std::array<PetscReal, 3> length,
                           Grid &grid);
 // Reads -grid_n N | Nx,Ny,Nz (default 128) and -domain_length L | Lx,Ly,Lz (default 10 um)
-// from the options database under `prefix`, then calls GridCreate.
+// from the options database under `prefix`.
+PetscErrorCode GridSizeFromOptions(MPI_Comm comm, const char *prefix, std::array<PetscInt, 3> &n,
+                                   std::array<PetscReal, 3> &length);
+// GridSizeFromOptions, then GridCreate.
 PetscErrorCode GridCreateFromOptions(MPI_Comm comm, const char *prefix, Grid &grid);
 PetscErrorCode GridDestroy(Grid &grid);
 

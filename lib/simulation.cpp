@@ -65,11 +65,16 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscCheck(params_.max_strain > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-max_strain must be positive, got %g", (double)params_.max_strain);
 
-  // The grid is read in every model: its spacing sets the default rod spacing ds = h/2.
-  PetscCall(GridCreateFromOptions(comm, nullptr, grid_));
-  have_grid_ = true;
+  // The grid options are read in every model: the spacing sets the default rod spacing h/2.
+  std::array<PetscInt, 3> n;
+  std::array<PetscReal, 3> length;
+  PetscCall(GridSizeFromOptions(comm, nullptr, n, length));
+  if (params_.model != FLUID_MODEL_NONE) {
+    PetscCall(GridCreate(comm, n, length, grid_));
+    have_grid_ = true;
+  }
   PetscCall(FluidParamsFromOptions(comm, nullptr, fluid_params_));
-  PetscCall(RodSetFromOptions(comm, params_.rods, grid_.h, rods_));
+  PetscCall(RodSetFromOptions(comm, params_.rods, length[0] / n[0], rods_));
   PetscCall(RodStateCreate(PETSC_COMM_SELF, rods_, &Y_));
   PetscCall(RodStateSetInitial(rods_, 0, Y_));
 

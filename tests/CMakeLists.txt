@@ -57,3 +57,17 @@ flagella_add_executable(test_coupling test_coupling.cpp)
 flagella_add_test(coupling EXE test_coupling LABELS unit ARGS --gtest_filter=-Regression.*)
 flagella_add_test(coupling_wave_direction EXE test_coupling LABELS regression ARGS --gtest_filter=Regression.*)
 flagella_add_test(coupling_np2 EXE test_coupling NP 2 LABELS unit ARGS --gtest_filter=-Regression.*)
+
+# Every scene starts: reads its options (all used), builds grid, fluid and rods, takes two steps.
+file(GLOB scene_files RELATIVE ${PROJECT_SOURCE_DIR}/options ${PROJECT_SOURCE_DIR}/options/*.opts)
+foreach(scene ${scene_files})
+  string(REGEX REPLACE "\\.opts$" "" name ${scene})
+  if(name STREQUAL "paper_table1" OR name STREQUAL "pair_geometry")
+    continue()
+  endif()
+  add_test(NAME scene_${name}
+    COMMAND $<TARGET_FILE:flagella> -options_file options/${scene} -ts_max_steps 2
+            -output_dir ${CMAKE_BINARY_DIR}/scenes/${name}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(scene_${name} PROPERTIES LABELS regression)
+endforeach()
