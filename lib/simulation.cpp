@@ -146,11 +146,12 @@ PetscErrorCode Simulation::CheckUnusedOptions() {
     list += std::string(" -") + names[i];
     if (values[i]) list += std::string(" ") + values[i];
   }
+  const PetscInt unused = count;
   PetscCall(PetscOptionsLeftRestore(nullptr, &count, &names, &values));
-  if (count > 0 && params_.allow_unused)
+  if (unused > 0 && params_.allow_unused)
     PetscCall(
         PetscPrintf(comm_, "flagella: warning: options given but not used:%s\n", list.c_str()));
-  PetscCheck(count == 0 || params_.allow_unused, comm_, PETSC_ERR_ARG_WRONG,
+  PetscCheck(unused == 0 || params_.allow_unused, comm_, PETSC_ERR_ARG_WRONG,
              "options given but never used (mistyped, or not for this scene):%s. "
              "Add -allow_unused_options to run anyway",
              list.c_str());

@@ -263,3 +263,53 @@ TEST(Regression, WaveTravelsAwayFromMotorForLeftHandedCcwTowardForCw) {
 }
 
 } // namespace
+
+namespace {
+
+TEST(Dynamics, RungeKuttaAndAdaptiveStepsAgreeWithEuler) {
+  // Euler at dt has an O(dt) error; RK4 at 4 dt and adaptive RK agree with a fine Euler run.
+  const std::string scene(kSmallScene);
+  const auto fine = RunScene(PETSC_COMM_WORLD, scene + " -ts_dt 1e-7");
+  const auto euler = RunScene(PETSC_COMM_WORLD, scene);
+  const auto rk = RunScene(PETSC_COMM_WORLD, scene + " -ts_type rk -ts_rk_type 4 -ts_dt 1e-7");
+  const auto adaptive = RunScene(PETSC_COMM_WORLD, scene + " -ts_type rk -ts_rk_type 3bs "
+                                                           "-ts_adapt_type basic -ts_rtol 1e-6 "
+                                                           "-ts_atol 1e-9");
+  const double euler_error = MaxPositionDifference(euler, fine);
+  EXPECT_GT(euler_error, 0);
+  EXPECT_LT(MaxPositionDifference(rk, fine), euler_error);
+  EXPECT_LT(MaxPositionDifference(adaptive, fine), euler_error);
+}
+
+TEST(Dynamics, UnstableStepStopsWithMessage) {
+  std::string dir = TempDir();
+  PetscOptionsClear(nullptr);
+  PetscOptionsInsertString(nullptr,
+                           (std::string(kSmallScene) + " -ts_dt 1e-5 -output_dir " + dir).c_str());
+  Simulation sim;
+  ASSERT_EQ(sim.Setup(PETSC_COMM_WORLD), 0);
+  ASSERT_EQ(sim.Run(), 0);
+  EXPECT_TRUE(sim.Stopped());
+  EXPECT_NE(sim.StopReason().find("unstable at step"), std::string::npos) << sim.StopReason();
+  EXPECT_NE(sim.StopReason().find("strain"), std::string::npos) << sim.StopReason();
+  std::vector<RodNodes> nodes;
+  RodStateGetNodes(sim.Rods(), sim.State(), nodes);
+  sim.Destroy();
+  PetscOptionsClear(nullptr);
+  std::system(("rm -rf " + dir).c_str());
+}
+
+TEST(Dynamics, UnusedOptionIsAnError) {
+  PetscOptionsClear(nullptr);
+  PetscOptionsInsertString(
+      nullptr, (std::string(kSmallScene) + " -rod1_length 2 -output_dir /tmp/never").c_str());
+  Simulation sim;
+  PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
+  const PetscErrorCode ierr = sim.Setup(PETSC_COMM_WORLD);
+  PetscPopErrorHandler();
+  EXPECT_NE(ierr, 0);
+  sim.Destroy();
+  PetscOptionsClear(nullptr);
+}
+
+} // namespace
