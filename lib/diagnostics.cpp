@@ -2,6 +2,7 @@
 
 #include "rod_kernels.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace flagella {
@@ -12,6 +13,7 @@ HelicalWave MeasureHelicalWave(const std::vector<Eigen::Vector3d> &X,
   HelicalWave w;
   if (last >= X.size() || last < first + 3) return w;
   const HelixGeometry g = MeasureHelix(X, first, last);
+  if (!std::isfinite(g.radius) || !std::isfinite(g.pitch)) return w; // straight: no helix
   w.radius = g.radius;
   w.pitch = g.pitch;
   Eigen::Vector3d axis = Eigen::Vector3d::Zero();
@@ -40,6 +42,54 @@ HelicalWave MeasureHelicalWave(const std::vector<Eigen::Vector3d> &X,
   const double chi = turn_length > 0 ? 2 * pi / turn_length : 0;
   w.speed = chi > 0 ? -w.handedness * w.angular_velocity / chi : 0;
   return w;
+}
+
+} // namespace flagella
+
+namespace flagella {
+
+namespace {
+
+double SegmentPairSolidAngle(const Eigen::Vector3d &p1, const Eigen::Vector3d &p2,
+                             const Eigen::Vector3d &p3, const Eigen::Vector3d &p4) {
+  const Eigen::Vector3d r13 = p3 - p1, r14 = p4 - p1, r23 = p3 - p2, r24 = p4 - p2;
+  Eigen::Vector3d n[4] = {r13.cross(r14), r14.cross(r24), r24.cross(r23), r23.cross(r13)};
+  for (auto &v : n) {
+    const double norm = v.norm();
+    if (norm == 0) return 0; // coplanar or touching segments subtend no solid angle
+    v /= norm;
+  }
+  double omega = 0;
+  for (int i = 0; i < 4; ++i) omega += std::asin(std::clamp(n[i].dot(n[(i + 1) % 4]), -1.0, 1.0));
+  const double sign = (p4 - p3).cross(p2 - p1).dot(r13);
+  return sign > 0 ? omega : (sign < 0 ? -omega : 0);
+}
+
+} // namespace
+
+double LinkingNumber(const std::vector<Eigen::Vector3d> &a, const std::vector<Eigen::Vector3d> &b) {
+  double sum = 0;
+  for (size_t i = 0; i + 1 < a.size(); ++i)
+    for (size_t j = 0; j + 1 < b.size(); ++j)
+      sum += SegmentPairSolidAngle(a[i], a[i + 1], b[j], b[j + 1]);
+  return sum / (4 * std::acos(-1.0));
+}
+
+double DistalSeparation(const std::vector<Eigen::Vector3d> &a, const std::vector<Eigen::Vector3d> &b) {
+  const size_t M = std::min(a.size(), b.size());
+  double sum = 0;
+  size_t count = 0;
+  for (size_t k = M / 2; k < M; ++k, ++count) sum += (a[k] - b[k]).norm();
+  return count ? sum / count : 0;
+}
+
+double Azimuth(const Eigen::Vector3d &tip, const Eigen::Vector3d &base, const Eigen::Vector3d &axis) {
+  const Eigen::Vector3d a = axis.normalized();
+  Eigen::Vector3d e1 = Eigen::Vector3d::UnitX() - a.x() * a;
+  if (e1.norm() < 1e-6) e1 = Eigen::Vector3d::UnitY() - a.y() * a;
+  e1.normalize();
+  const Eigen::Vector3d e2 = a.cross(e1), r = tip - base;
+  return std::atan2(r.dot(e2), r.dot(e1));
 }
 
 } // namespace flagella

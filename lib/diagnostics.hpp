@@ -28,9 +28,27 @@ struct HelicalWave {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
 };
 
-// Nodes first..last (inclusive, node 0 is the motor end) with velocities V.
+// Nodes first..last (inclusive, node 0 is the motor end) with velocities V. All zero when
+// the nodes are (nearly) straight and so describe no helix.
 HelicalWave MeasureHelicalWave(const std::vector<Eigen::Vector3d> &X,
                                const std::vector<Eigen::Vector3d> &V, std::size_t first,
                                std::size_t last);
+
+} // namespace flagella
+
+namespace flagella {
+
+// Gauss linking integral of two open polylines, (1/4 pi) sum over segment pairs of the
+// signed solid angle subtended by one segment pair (exact for straight segments; Klenin &
+// Langowski, Biopolymers 54, 307 (2000)). Integer for closed curves; for the two open centre
+// lines of a pair of flagella it counts how often they wind around each other.
+double LinkingNumber(const std::vector<Eigen::Vector3d> &a, const std::vector<Eigen::Vector3d> &b);
+
+// Mean distance between nodes k of two rods over the distal half (k >= M/2 of the shorter).
+double DistalSeparation(const std::vector<Eigen::Vector3d> &a, const std::vector<Eigen::Vector3d> &b);
+
+// Azimuth (rad) of `tip` about the line through `base` along `axis`, in the frame
+// (e1, e2, axis) with e1 the projection of x-hat (or y-hat when the axis is along x).
+double Azimuth(const Eigen::Vector3d &tip, const Eigen::Vector3d &base, const Eigen::Vector3d &axis);
 
 } // namespace flagella

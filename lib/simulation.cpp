@@ -1,9 +1,13 @@
 // A whole flagella run; the scheme is stated in simulation.hpp.
 #include "simulation.hpp"
 
+#include "diagnostics.hpp"
+
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -133,6 +137,19 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscCall(PetscOptionsView(nullptr, viewer));
   PetscCall(PetscViewerDestroy(&viewer));
   rods_series_ = TimeSeriesIndex(params_.output_dir + "/rods.pvd");
+  if (rank_ == 0) {
+    const std::string rods_csv = params_.output_dir + "/rods.csv";
+    PetscCall(PetscFOpen(PETSC_COMM_SELF, rods_csv.c_str(), "w", &rods_csv_));
+    PetscCall(PetscFPrintf(PETSC_COMM_SELF, rods_csv_,
+                           "step,time,rod,max_stretch,max_shear,energy,motor_torque,motor_power,"
+                           "helix_radius,helix_pitch,wave_speed\n"));
+    if (rods_.rods.size() >= 2) {
+      const std::string pairs_csv = params_.output_dir + "/pairs.csv";
+      PetscCall(PetscFOpen(PETSC_COMM_SELF, pairs_csv.c_str(), "w", &pairs_csv_));
+      PetscCall(PetscFPrintf(PETSC_COMM_SELF, pairs_csv_,
+                             "step,time,rod_a,rod_b,distal_separation,linking_number,tip_phase\n"));
+    }
+  }
   PetscFunctionReturn(0);
 }
 
@@ -243,41 +260,108 @@ PetscErrorCode Simulation::Monitor(TS ts, PetscInt step, PetscReal t, Vec Y, voi
 PetscErrorCode Simulation::WriteOutput(PetscInt step, PetscReal t, Vec Y) {
   PetscFunctionBeginUser;
   PetscCall(RodStateGetNodes(rods_, Y, nodes_));
+  velocities_.resize(nodes_.size());
   if (params_.model == FLUID_MODEL_NONE) {
     loads_.resize(nodes_.size());
     for (size_t r = 0; r < nodes_.size(); ++r) {
+      const RodParams &rod = rods_.rods[r];
       loads_[r].Resize(nodes_[r].size());
       loads_[r].SetZero();
-      AddElasticLoads(rods_.rods[r].material, rods_.rods[r].ds, nodes_[r], loads_[r]);
+      AddElasticLoads(rod.material, rod.ds, nodes_[r], loads_[r]);
+      velocities_[r].V.resize(nodes_[r].size());
+      for (size_t k = 0; k < nodes_[r].size(); ++k)
+        velocities_[r].V[k] = k == 0 ? Eigen::Vector3d::Zero().eval()
+                                     : (loads_[r].f[k] / (drag_.zeta_t * rod.ds)).eval();
     }
   } else {
     coupling_.ComputeLoads(t, nodes_, loads_);
+    // The velocities of the last right-hand side (zero before the first step).
+    for (size_t r = 0; r < nodes_.size(); ++r) {
+      const auto &last = coupling_.Velocities();
+      velocities_[r].V =
+          r < last.size() && last[r].V.size() == nodes_[r].size()
+              ? last[r].V
+              : std::vector<Eigen::Vector3d>(nodes_[r].size(), Eigen::Vector3d::Zero());
+    }
   }
   if (rank_ == 0) {
-    RodPolyData data;
-    std::vector<Eigen::Vector3d> D[3], f, n, V;
-    const auto &velocities = coupling_.Velocities();
-    for (size_t r = 0; r < nodes_.size(); ++r)
-      for (size_t k = 0; k < nodes_[r].size(); ++k) {
-        data.X.push_back(nodes_[r].X[k]);
-        data.rod.push_back((int)r);
-        const Eigen::Matrix3d triad = TriadFromQuaternion(nodes_[r].q[k]);
-        for (int i = 0; i < 3; ++i) D[i].push_back(triad.col(i));
-        f.push_back(loads_[r].f[k]);
-        n.push_back(loads_[r].n[k]);
-        V.push_back(r < velocities.size() && k < velocities[r].V.size() ? velocities[r].V[k]
-                                                                        : Eigen::Vector3d::Zero());
-      }
-    data.vectors = {{"D1", D[0]}, {"D2", D[1]},  {"D3", D[2]},
-                    {"force", f}, {"torque", n}, {"velocity", V}};
-    const std::string name = "rods_" + std::to_string(step) + ".vtp";
-    PetscCheck(WriteRodPolyData(params_.output_dir + "/" + name, data), PETSC_COMM_SELF,
-               PETSC_ERR_FILE_WRITE, "cannot write %s/%s", params_.output_dir.c_str(),
-               name.c_str());
-    rods_series_.Add(t, name);
-    PetscCheck(rods_series_.Write(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
-               "cannot write %s/rods.pvd", params_.output_dir.c_str());
+    PetscCall(WriteRodFiles(step, t));
+    PetscCall(WriteDiagnostics(step, t));
   }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::WriteRodFiles(PetscInt step, PetscReal t) {
+  PetscFunctionBeginUser;
+  RodPolyData data;
+  std::vector<Eigen::Vector3d> D[3], f, n, V;
+  std::vector<double> strain;
+  for (size_t r = 0; r < nodes_.size(); ++r) {
+    const RodParams &rod = rods_.rods[r];
+    const size_t M = nodes_[r].size();
+    for (size_t k = 0; k < M; ++k) {
+      data.X.push_back(nodes_[r].X[k]);
+      data.rod.push_back((int)r);
+      const Eigen::Matrix3d triad = TriadFromQuaternion(nodes_[r].q[k]);
+      for (int i = 0; i < 3; ++i) D[i].push_back(triad.col(i));
+      f.push_back(loads_[r].f[k]);
+      n.push_back(loads_[r].n[k]);
+      V.push_back(velocities_[r].V[k]);
+      // Segment k, k+1 (the last node repeats the last segment).
+      const size_t j = std::min(k, M - 2);
+      const HalfPoint hp = ComputeHalfPoint(rod.material, rod.ds, nodes_[r].X[j],
+                                            nodes_[r].X[j + 1], nodes_[r].q[j], nodes_[r].q[j + 1]);
+      strain.push_back(hp.strain.cwiseAbs().maxCoeff());
+    }
+  }
+  data.vectors = {{"D1", D[0]}, {"D2", D[1]},  {"D3", D[2]},
+                  {"force", f}, {"torque", n}, {"velocity", V}};
+  data.scalars = {{"strain", strain}};
+  const std::string name = "rods_" + std::to_string(step) + ".vtp";
+  PetscCheck(WriteRodPolyData(params_.output_dir + "/" + name, data), PETSC_COMM_SELF,
+             PETSC_ERR_FILE_WRITE, "cannot write %s/%s", params_.output_dir.c_str(), name.c_str());
+  rods_series_.Add(t, name);
+  PetscCheck(rods_series_.Write(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+             "cannot write %s/rods.pvd", params_.output_dir.c_str());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::WriteDiagnostics(PetscInt step, PetscReal t) {
+  PetscFunctionBeginUser;
+  for (size_t r = 0; r < nodes_.size(); ++r) {
+    const RodParams &rod = rods_.rods[r];
+    const size_t M = nodes_[r].size();
+    const RodMaxStrain s = MaxStrains(rod.material, rod.ds, nodes_[r]);
+    const Eigen::Vector3d axis = TriadFromQuaternion(rod.motor->Orientation(t)).col(2);
+    // The motor holds node 0 and takes its load: it applies -n_0 to the rod.
+    const double torque = -loads_[r].n[0].dot(axis);
+    const double power = torque * rod.motor->AngularVelocity(t).dot(axis);
+    const HelicalWave w = MeasureHelicalWave(nodes_[r].X, velocities_[r].V, M / 2, M - 1);
+    PetscCall(PetscFPrintf(PETSC_COMM_SELF, rods_csv_,
+                           "%" PetscInt_FMT ",%.9e,%zu,%.6e,%.6e,%.9e,%.9e,%.9e,%.6e,%.6e,%.6e\n",
+                           step, (double)t, r, s.stretch, std::max(s.shear1, s.shear2),
+                           ElasticEnergy(rod.material, rod.ds, nodes_[r]), torque, power, w.radius,
+                           w.pitch, w.speed));
+  }
+  size_t pair = 0;
+  for (size_t a = 0; a < nodes_.size(); ++a)
+    for (size_t b = a + 1; b < nodes_.size(); ++b, ++pair) {
+      const auto axis = [&](size_t r) {
+        return TriadFromQuaternion(rods_.rods[r].motor->Orientation(t)).col(2).eval();
+      };
+      const double phase = Azimuth(nodes_[a].X.back(), nodes_[a].X[0], axis(a)) -
+                           Azimuth(nodes_[b].X.back(), nodes_[b].X[0], axis(b));
+      if (pair >= tip_phase_.size()) tip_phase_.push_back(phase);
+      // Unwrap: continue from the previous output by the nearest multiple of 2 pi.
+      const double two_pi = 2 * std::acos(-1.0);
+      tip_phase_[pair] = phase + two_pi * std::round((tip_phase_[pair] - phase) / two_pi);
+      PetscCall(PetscFPrintf(PETSC_COMM_SELF, pairs_csv_,
+                             "%" PetscInt_FMT ",%.9e,%zu,%zu,%.6e,%.6e,%.6e\n", step, (double)t, a,
+                             b, DistalSeparation(nodes_[a].X, nodes_[b].X),
+                             LinkingNumber(nodes_[a].X, nodes_[b].X), tip_phase_[pair]));
+    }
+  std::fflush(rods_csv_);
+  if (pairs_csv_) std::fflush(pairs_csv_);
   PetscFunctionReturn(0);
 }
 
@@ -290,6 +374,9 @@ PetscErrorCode Simulation::Run() {
 
 PetscErrorCode Simulation::Destroy() {
   PetscFunctionBeginUser;
+  if (rods_csv_) PetscCall(PetscFClose(PETSC_COMM_SELF, rods_csv_));
+  if (pairs_csv_) PetscCall(PetscFClose(PETSC_COMM_SELF, pairs_csv_));
+  rods_csv_ = pairs_csv_ = nullptr;
   PetscCall(TSDestroy(&ts_));
   PetscCall(VecDestroy(&Y_));
   if (fluid_) {

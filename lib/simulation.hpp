@@ -56,6 +56,8 @@ private:
   static PetscErrorCode Monitor(TS ts, PetscInt step, PetscReal t, Vec Y, void *ctx);
   PetscErrorCode CheckUnusedOptions();
   PetscErrorCode WriteOutput(PetscInt step, PetscReal t, Vec Y);
+  PetscErrorCode WriteRodFiles(PetscInt step, PetscReal t);
+  PetscErrorCode WriteDiagnostics(PetscInt step, PetscReal t);
   PetscErrorCode CheckState(PetscInt step, PetscReal t, Vec Y);
 
   MPI_Comm comm_ = MPI_COMM_NULL;
@@ -77,6 +79,9 @@ private:
   double wall_start_ = 0, wall_last_progress_ = 0;
   std::vector<RodNodes> nodes_;
   std::vector<RodLoads> loads_;
+  std::vector<RodVelocities> velocities_;
+  std::vector<double> tip_phase_; // unwrapped, per pair
+  FILE *rods_csv_ = nullptr, *pairs_csv_ = nullptr;
 };
 
 } // namespace flagella
