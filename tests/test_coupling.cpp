@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 
 using namespace flagella;
@@ -45,7 +46,7 @@ std::vector<RodNodes> RunScene(MPI_Comm comm, const std::string &options) {
   sim.Destroy();
   PetscOptionsClear(nullptr);
   MPI_Barrier(comm);
-  if (rank == 0) std::system(("rm -rf " + dir).c_str());
+  if (rank == 0) std::filesystem::remove_all(dir);
   return nodes;
 }
 
@@ -250,7 +251,7 @@ double DistalWaveSpeed(double frequency) {
   }
   sim.Destroy();
   PetscOptionsClear(nullptr);
-  std::system(("rm -rf " + dir).c_str());
+  std::filesystem::remove_all(dir);
   return sum / samples;
 }
 
@@ -296,7 +297,7 @@ TEST(Dynamics, UnstableStepStopsWithMessage) {
   RodStateGetNodes(sim.Rods(), sim.State(), nodes);
   sim.Destroy();
   PetscOptionsClear(nullptr);
-  std::system(("rm -rf " + dir).c_str());
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Dynamics, UnusedOptionIsAnError) {

@@ -15,6 +15,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 
 using namespace flagella;
@@ -63,7 +64,7 @@ TEST(VtkOutput, RodsReadBackWithArrays) {
   ASSERT_NE(poly->GetPointData()->GetArray("rod"), nullptr);
   EXPECT_EQ(poly->GetPointData()->GetArray("rod")->GetComponent(7, 0), 1.0);
   ASSERT_NE(poly->GetPointData()->GetArray("s"), nullptr);
-  std::system(("rm -rf " + dir).c_str());
+  std::filesystem::remove_all(dir);
 }
 
 TEST(VtkOutput, SeriesIndexKeepsTimes) {
@@ -82,7 +83,7 @@ TEST(VtkOutput, SeriesIndexKeepsTimes) {
   EXPECT_STREQ(collection->GetNestedElement(1)->GetAttribute("file"), "rods_10.vtp");
   EXPECT_DOUBLE_EQ(std::atof(collection->GetNestedElement(1)->GetAttribute("timestep")), 1e-3);
   root->Delete();
-  std::system(("rm -rf " + dir).c_str());
+  std::filesystem::remove_all(dir);
 }
 
 } // namespace
