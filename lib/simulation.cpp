@@ -83,6 +83,14 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscCall(RodStateSetInitial(rods_, 0, Y_));
 
   PetscCall(TSCreate(PETSC_COMM_SELF, &ts_));
+  if (params_.model == FLUID_MODEL_NONE) {
+    // The coloring Jacobian of the drag model, for implicit TS types; the right-hand side,
+    // post-step and context set below replace the ones LocalDragSetUpTS sets.
+    PetscCall(LocalDragFromOptions(comm, drag_));
+    drag_problem_.rods = &rods_;
+    drag_problem_.drag = &drag_;
+    PetscCall(LocalDragSetUpTS(ts_, drag_problem_));
+  }
   PetscCall(TSSetApplicationContext(ts_, this));
   PetscCall(TSSetProblemType(ts_, TS_NONLINEAR));
   PetscCall(TSSetType(ts_, TSEULER));
@@ -94,9 +102,6 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscCall(TSSetRHSFunction(ts_, nullptr, RHSFunction, this));
   PetscCall(TSSetPostStep(ts_, PostStep));
   PetscCall(TSMonitorSet(ts_, Monitor, this, nullptr));
-  if (params_.model == FLUID_MODEL_NONE) {
-    PetscCall(LocalDragFromOptions(comm, drag_));
-  }
   PetscCall(TSSetFromOptions(ts_));
   PetscReal dt;
   PetscCall(TSGetTimeStep(ts_, &dt));
@@ -335,7 +340,7 @@ PetscErrorCode Simulation::WriteDiagnostics(PetscInt step, PetscReal t) {
     const Eigen::Vector3d axis = TriadFromQuaternion(rod.motor->Orientation(t)).col(2);
     // The motor holds node 0 and takes its load: it applies -n_0 to the rod.
     const double torque = -loads_[r].n[0].dot(axis);
-    const double power = torque * rod.motor->AngularVelocity(t).dot(axis);
+    const double power = torque * rod.motor->AngularVelocity(t).dot(axis) + 0.0; // no -0
     const HelicalWave w = MeasureHelicalWave(nodes_[r].X, velocities_[r].V, M / 2, M - 1);
     PetscCall(PetscFPrintf(PETSC_COMM_SELF, rods_csv_,
                            "%" PetscInt_FMT ",%.9e,%zu,%.6e,%.6e,%.9e,%.9e,%.9e,%.6e,%.6e,%.6e\n",
@@ -378,6 +383,7 @@ PetscErrorCode Simulation::Destroy() {
   if (pairs_csv_) PetscCall(PetscFClose(PETSC_COMM_SELF, pairs_csv_));
   rods_csv_ = pairs_csv_ = nullptr;
   PetscCall(TSDestroy(&ts_));
+  PetscCall(LocalDragProblemDestroy(drag_problem_));
   PetscCall(VecDestroy(&Y_));
   if (fluid_) {
     PetscCall(coupling_.Destroy());

@@ -71,6 +71,7 @@ private:
   CouplingParams coupling_params_;
   IBCoupling coupling_;
   LocalDrag drag_;
+  LocalDragProblem drag_problem_;
   TS ts_ = nullptr;
   Vec Y_ = nullptr;
   TimeSeriesIndex rods_series_{""};
