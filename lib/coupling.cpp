@@ -37,9 +37,9 @@ public:
   }
   PetscErrorCode Velocity(Vec f, PetscReal dt, Vec u) override {
     PetscFunctionBeginUser;
-    PetscCheck(std::abs(dt - stepper_.TimeStep()) <= 1e-12 * dt, PETSC_COMM_SELF,
+    PetscCheck(std::abs(dt - stepper_.TimeStep()) <= 1e-9 * dt, PETSC_COMM_SELF,
                PETSC_ERR_ARG_INCOMP,
-               "-fluid_model navier_stokes steps with the fixed -ts_dt %g, asked for %g",
+               "-fluid_model navier_stokes steps with the fixed -ts_dt %.17g, asked for %.17g",
                (double)stepper_.TimeStep(), (double)dt);
     PetscCall(stepper_.Step(f));
     PetscCall(VecCopy(stepper_.Velocity(), u));

@@ -75,7 +75,8 @@ double LinkingNumber(const std::vector<Eigen::Vector3d> &a, const std::vector<Ei
   return sum / (4 * std::acos(-1.0));
 }
 
-double DistalSeparation(const std::vector<Eigen::Vector3d> &a, const std::vector<Eigen::Vector3d> &b) {
+double DistalSeparation(const std::vector<Eigen::Vector3d> &a,
+                        const std::vector<Eigen::Vector3d> &b) {
   const size_t M = std::min(a.size(), b.size());
   double sum = 0;
   size_t count = 0;
@@ -83,7 +84,8 @@ double DistalSeparation(const std::vector<Eigen::Vector3d> &a, const std::vector
   return count ? sum / count : 0;
 }
 
-double Azimuth(const Eigen::Vector3d &tip, const Eigen::Vector3d &base, const Eigen::Vector3d &axis) {
+double Azimuth(const Eigen::Vector3d &tip, const Eigen::Vector3d &base,
+               const Eigen::Vector3d &axis) {
   const Eigen::Vector3d a = axis.normalized();
   Eigen::Vector3d e1 = Eigen::Vector3d::UnitX() - a.x() * a;
   if (e1.norm() < 1e-6) e1 = Eigen::Vector3d::UnitY() - a.y() * a;

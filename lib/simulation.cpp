@@ -7,8 +7,8 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <sstream>
 
@@ -125,6 +125,8 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
                  "-fluid_model navier_stokes runs the paper's scheme: it needs -ts_type euler "
                  "with a fixed step, got -ts_type %s with -ts_adapt_type %s",
                  type, adapt_type);
+      // Every step has the fluid's fixed dt: the last one steps over -ts_max_time.
+      PetscCall(TSSetExactFinalTime(ts_, TS_EXACTFINALTIME_STEPOVER));
       PetscCall(NavierStokesModelCreate(grid_, fluid_params_, dt, fluid_));
     }
     PetscCall(CouplingParamsFromOptions(comm, coupling_params_));

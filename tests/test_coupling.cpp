@@ -314,3 +314,20 @@ TEST(Dynamics, UnusedOptionIsAnError) {
 }
 
 } // namespace
+
+namespace {
+
+TEST(Dynamics, NavierStokesApproachesStokesAtLowReynoldsNumber) {
+  // Re ~ 1e-4 and Womersley ~ 0.06 in the paper's scene: the paper's Navier-Stokes scheme
+  // and the Stokes limit give nearly the same motion; a fluid 1e4 times denser does not.
+  const std::string scene(kSmallScene);
+  const auto stokes = RunScene(PETSC_COMM_WORLD, scene);
+  const auto ns = RunScene(PETSC_COMM_WORLD, scene + " -fluid_model navier_stokes");
+  const auto dense =
+      RunScene(PETSC_COMM_WORLD, scene + " -fluid_model navier_stokes -fluid_rho 1e-8");
+  const double scale = Displacement(stokes);
+  EXPECT_LT(MaxPositionDifference(stokes, ns), 1e-2 * scale);
+  EXPECT_GT(MaxPositionDifference(stokes, dense), 10 * MaxPositionDifference(stokes, ns));
+}
+
+} // namespace
