@@ -46,6 +46,7 @@ public:
     PetscFunctionReturn(0);
   }
   bool HasState() const override { return true; }
+  Vec StateVelocity() const override { return stepper_.Velocity(); }
   PetscErrorCode Destroy() override { return stepper_.Destroy(); }
 
 private:

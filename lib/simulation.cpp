@@ -37,7 +37,7 @@ bool MakeDirectories(const std::string &path) {
 
 PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscEnum model = (PetscEnum)params_.model;
-  char dir[PETSC_MAX_PATH_LEN];
+  char dir[PETSC_MAX_PATH_LEN], restart[PETSC_MAX_PATH_LEN] = "";
   PetscFunctionBeginUser;
   comm_ = comm;
   PetscCallMPI(MPI_Comm_rank(comm, &rank_));
@@ -56,12 +56,22 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscCall(PetscOptionsReal("-max_strain",
                              "Stop the run when a shear or stretch strain exceeds this",
                              "Simulation", params_.max_strain, &params_.max_strain, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-checkpoint_interval", "Simulated time between HDF5 checkpoints (s); 0 for none",
+      "Simulation", params_.checkpoint_interval, &params_.checkpoint_interval, nullptr));
+  PetscCall(PetscOptionsString("-restart", "Continue the run from this checkpoint file",
+                               "Simulation", restart, restart, sizeof(restart), nullptr));
   PetscCall(PetscOptionsBool("-allow_unused_options",
                              "Run even if some given options are never used", "Simulation",
                              params_.allow_unused, &params_.allow_unused, nullptr));
   PetscOptionsEnd();
   params_.model = (FluidModelType)model;
   params_.output_dir = dir;
+  params_.restart = restart;
+  next_checkpoint_ = params_.checkpoint_interval;
+  PetscCheck(params_.checkpoint_interval >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-checkpoint_interval must be non-negative (s), got %g",
+             (double)params_.checkpoint_interval);
   PetscCheck(params_.rods >= 1, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-rods must be at least 1, got %" PetscInt_FMT, params_.rods);
   PetscCheck(params_.output_interval > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
@@ -81,6 +91,7 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscCall(RodSetFromOptions(comm, params_.rods, length[0] / n[0], rods_));
   PetscCall(RodStateCreate(PETSC_COMM_SELF, rods_, &Y_));
   PetscCall(RodStateSetInitial(rods_, 0, Y_));
+  PetscCall(VecDuplicate(Y_, &Y_prev_));
 
   PetscCall(TSCreate(PETSC_COMM_SELF, &ts_));
   if (params_.model == FLUID_MODEL_NONE) {
@@ -100,6 +111,7 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscCall(TSSetMaxSteps(ts_, PETSC_MAX_INT));
   PetscCall(TSSetExactFinalTime(ts_, TS_EXACTFINALTIME_MATCHSTEP));
   PetscCall(TSSetRHSFunction(ts_, nullptr, RHSFunction, this));
+  PetscCall(TSSetPreStep(ts_, PreStep));
   PetscCall(TSSetPostStep(ts_, PostStep));
   PetscCall(TSMonitorSet(ts_, Monitor, this, nullptr));
   PetscCall(TSSetFromOptions(ts_));
@@ -133,6 +145,7 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
     PetscCall(coupling_.Setup(grid_, rods_, coupling_params_, fluid_.get()));
   }
   PetscCall(CheckUnusedOptions());
+  if (!params_.restart.empty()) PetscCall(ReadCheckpoint(params_.restart));
 
   int made = rank_ == 0 ? (MakeDirectories(params_.output_dir) ? 0 : errno) : 0;
   PetscCallMPI(MPI_Bcast(&made, 1, MPI_INT, 0, comm));
@@ -144,17 +157,28 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscCall(PetscOptionsView(nullptr, viewer));
   PetscCall(PetscViewerDestroy(&viewer));
   rods_series_ = TimeSeriesIndex(params_.output_dir + "/rods.pvd");
+  if (!params_.restart.empty()) {
+    PetscInt step;
+    PetscReal t;
+    PetscCall(TSGetStepNumber(ts_, &step));
+    PetscCall(TSGetTime(ts_, &t));
+    PetscCall(RestoreOutputIndex(step, t));
+  }
   if (rank_ == 0) {
+    const bool append = !params_.restart.empty();
     const std::string rods_csv = params_.output_dir + "/rods.csv";
-    PetscCall(PetscFOpen(PETSC_COMM_SELF, rods_csv.c_str(), "w", &rods_csv_));
-    PetscCall(PetscFPrintf(PETSC_COMM_SELF, rods_csv_,
-                           "step,time,rod,max_stretch,max_shear,energy,motor_torque,motor_power,"
-                           "helix_radius,helix_pitch,wave_speed\n"));
+    PetscCall(PetscFOpen(PETSC_COMM_SELF, rods_csv.c_str(), append ? "a" : "w", &rods_csv_));
+    if (!append)
+      PetscCall(PetscFPrintf(PETSC_COMM_SELF, rods_csv_,
+                             "step,time,rod,max_stretch,max_shear,energy,motor_torque,motor_power,"
+                             "helix_radius,helix_pitch,wave_speed\n"));
     if (rods_.rods.size() >= 2) {
       const std::string pairs_csv = params_.output_dir + "/pairs.csv";
-      PetscCall(PetscFOpen(PETSC_COMM_SELF, pairs_csv.c_str(), "w", &pairs_csv_));
-      PetscCall(PetscFPrintf(PETSC_COMM_SELF, pairs_csv_,
-                             "step,time,rod_a,rod_b,distal_separation,linking_number,tip_phase\n"));
+      PetscCall(PetscFOpen(PETSC_COMM_SELF, pairs_csv.c_str(), append ? "a" : "w", &pairs_csv_));
+      if (!append)
+        PetscCall(
+            PetscFPrintf(PETSC_COMM_SELF, pairs_csv_,
+                         "step,time,rod_a,rod_b,distal_separation,linking_number,tip_phase\n"));
     }
   }
   PetscFunctionReturn(0);
@@ -192,6 +216,19 @@ PetscErrorCode Simulation::RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void
     PetscCall(TSGetTimeStep(ts, &dt));
     PetscCall(sim->coupling_.RHS(t, dt, Y, Ydot));
   }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::PreStep(TS ts) {
+  Simulation *sim;
+  Vec Y;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetApplicationContext(ts, &sim));
+  PetscCall(TSGetSolution(ts, &Y));
+  PetscCall(VecCopy(Y, sim->Y_prev_));
+  PetscCall(TSGetTime(ts, &sim->t_prev_));
+  PetscCall(TSGetTimeStep(ts, &sim->dt_prev_));
+  PetscCall(TSGetStepNumber(ts, &sim->step_prev_));
   PetscFunctionReturn(0);
 }
 
@@ -248,6 +285,13 @@ PetscErrorCode Simulation::Monitor(TS ts, PetscInt step, PetscReal t, Vec Y, voi
     PetscCall(sim->WriteOutput(step, t, Y));
     while (sim->next_output_ <= t + 1e-9 * sim->params_.output_interval)
       sim->next_output_ += sim->params_.output_interval;
+  }
+  const PetscReal every = sim->params_.checkpoint_interval;
+  if (every > 0 && step > 0 && t >= sim->next_checkpoint_ - 1e-9 * every) {
+    while (sim->next_checkpoint_ <= t + 1e-9 * every) sim->next_checkpoint_ += every;
+    PetscReal dt;
+    PetscCall(TSGetTimeStep(ts, &dt));
+    PetscCall(sim->WriteCheckpoint(step, t, dt, Y));
   }
   if (step > 0 && wall - sim->wall_last_progress_ >= 5) {
     PetscReal dt, t_max;
@@ -375,7 +419,14 @@ PetscErrorCode Simulation::WriteDiagnostics(PetscInt step, PetscReal t) {
 PetscErrorCode Simulation::Run() {
   PetscFunctionBeginUser;
   PetscCall(TSSolve(ts_, Y_));
-  if (Stopped()) PetscCall(PetscPrintf(comm_, "flagella: %s\n", stop_reason_.c_str()));
+  if (Stopped()) {
+    PetscCall(PetscPrintf(comm_, "flagella: %s\n", stop_reason_.c_str()));
+    PetscCall(WriteCheckpoint(step_prev_, t_prev_, dt_prev_, Y_prev_));
+    PetscCall(PetscPrintf(comm_,
+                          "flagella: the last stable state (step %" PetscInt_FMT
+                          ", t = %g s) is in %s/checkpoint_%" PetscInt_FMT ".h5\n",
+                          step_prev_, (double)t_prev_, params_.output_dir.c_str(), step_prev_));
+  }
   PetscFunctionReturn(0);
 }
 
@@ -387,6 +438,7 @@ PetscErrorCode Simulation::Destroy() {
   PetscCall(TSDestroy(&ts_));
   PetscCall(LocalDragProblemDestroy(drag_problem_));
   PetscCall(VecDestroy(&Y_));
+  PetscCall(VecDestroy(&Y_prev_));
   if (fluid_) {
     PetscCall(coupling_.Destroy());
     PetscCall(fluid_->Destroy());

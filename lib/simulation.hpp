@@ -30,6 +30,8 @@ struct SimulationParams {
   std::string output_dir = "output";
   PetscReal output_interval = 1e-3; // simulated s between outputs
   PetscReal max_strain = 0.05;
+  PetscReal checkpoint_interval = 0; // simulated s between checkpoints; 0: none
+  std::string restart;               // checkpoint file to continue from
   PetscBool allow_unused = PETSC_FALSE;
 };
 
@@ -59,6 +61,11 @@ private:
   PetscErrorCode WriteRodFiles(PetscInt step, PetscReal t);
   PetscErrorCode WriteDiagnostics(PetscInt step, PetscReal t);
   PetscErrorCode CheckState(PetscInt step, PetscReal t, Vec Y);
+  static PetscErrorCode PreStep(TS ts);
+  // HDF5 checkpoints (simulation_checkpoint.cpp).
+  PetscErrorCode WriteCheckpoint(PetscInt step, PetscReal t, PetscReal dt, Vec Y);
+  PetscErrorCode ReadCheckpoint(const std::string &path);
+  PetscErrorCode RestoreOutputIndex(PetscInt step, PetscReal t);
 
   MPI_Comm comm_ = MPI_COMM_NULL;
   PetscMPIInt rank_ = 0;
@@ -75,7 +82,12 @@ private:
   TS ts_ = nullptr;
   Vec Y_ = nullptr;
   TimeSeriesIndex rods_series_{""};
-  PetscReal next_output_ = 0;
+  PetscReal next_output_ = 0, next_checkpoint_ = 0;
+  // The state before the current step, kept so that a run stopped by an instability can
+  // checkpoint its last good state.
+  Vec Y_prev_ = nullptr;
+  PetscReal t_prev_ = 0, dt_prev_ = 0;
+  PetscInt step_prev_ = 0;
   std::string stop_reason_;
   double wall_start_ = 0, wall_last_progress_ = 0;
   std::vector<RodNodes> nodes_;

@@ -71,3 +71,7 @@ foreach(scene ${scene_files})
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(scene_${name} PROPERTIES LABELS regression)
 endforeach()
+
+flagella_add_executable(test_restart test_restart.cpp)
+flagella_add_test(restart EXE test_restart LABELS regression)
+flagella_add_test(restart_np2 EXE test_restart NP 2 LABELS regression)

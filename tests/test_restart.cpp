@@ -1,0 +1,97 @@
+// Checkpoint and restart: a run of 2n steps and a run of n steps restarted for n more give
+// identical states and identical diagnostics rows, for the Stokes and Navier-Stokes models.
+#include "simulation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+using namespace flagella;
+
+namespace {
+
+const std::string kScene = "-grid_n 16 -domain_length 4 -rods 2 -rod_length 1.5 "
+                           "-rod0_motor_position 1.5,2,1 -rod1_motor_position 2.5,2,1 "
+                           "-rod1_motor_frequency 102 -fluid_solver fft -ts_type euler "
+                           "-ts_dt 5e-7 -ts_exact_final_time stepover -output_interval 2e-5";
+
+std::string Slurp(const std::string &path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Runs to `steps` steps in `dir`; returns the final state.
+std::vector<PetscScalar> RunSteps(const std::string &options, const std::string &dir, int steps) {
+  PetscOptionsClear(nullptr);
+  PetscOptionsInsertString(
+      nullptr,
+      (options + " -output_dir " + dir + " -ts_max_steps " + std::to_string(steps)).c_str());
+  Simulation sim;
+  std::vector<PetscScalar> y;
+  EXPECT_EQ(sim.Setup(PETSC_COMM_WORLD), 0);
+  EXPECT_EQ(sim.Run(), 0);
+  EXPECT_FALSE(sim.Stopped()) << sim.StopReason();
+  const PetscScalar *a;
+  PetscInt n;
+  VecGetLocalSize(sim.State(), &n);
+  VecGetArrayRead(sim.State(), &a);
+  y.assign(a, a + n);
+  VecRestoreArrayRead(sim.State(), &a);
+  sim.Destroy();
+  PetscOptionsClear(nullptr);
+  return y;
+}
+
+class Restart : public ::testing::TestWithParam<const char *> {};
+
+TEST_P(Restart, ContinuesExactly) {
+  const std::string scene = kScene + " " + GetParam();
+  const std::string base = std::filesystem::temp_directory_path() / "flagella_restart";
+  const std::string whole = base + "_whole", split = base + "_split";
+  std::filesystem::remove_all(whole), std::filesystem::remove_all(split);
+  const int n = 120;
+  // 120 steps of 5e-7 s = 6e-5 s: checkpoints every 3e-5 s fall on steps 60 and 120.
+  const auto a = RunSteps(scene + " -checkpoint_interval 3e-5", whole, 2 * n);
+  RunSteps(scene + " -checkpoint_interval 3e-5", split, n);
+  ASSERT_TRUE(std::filesystem::exists(split + "/checkpoint_120.h5"));
+  EXPECT_FALSE(std::filesystem::exists(split + "/checkpoint_120.h5.tmp"));
+  const auto b = RunSteps(
+      scene + " -checkpoint_interval 3e-5 -restart " + split + "/checkpoint_120.h5", split, 2 * n);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i], b[i]) << "state entry " << i;
+  EXPECT_EQ(Slurp(whole + "/rods.csv"), Slurp(split + "/rods.csv"));
+  EXPECT_EQ(Slurp(whole + "/pairs.csv"), Slurp(split + "/pairs.csv"));
+  EXPECT_EQ(Slurp(whole + "/rods.pvd"), Slurp(split + "/rods.pvd"));
+  EXPECT_GT(Slurp(whole + "/pairs.csv").size(), 100u);
+  std::filesystem::remove_all(whole), std::filesystem::remove_all(split);
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, Restart,
+                         ::testing::Values("-fluid_model stokes", "-fluid_model navier_stokes"));
+
+TEST(RestartErrors, MismatchedRodsOrGridAreRejected) {
+  const std::string dir = std::filesystem::temp_directory_path() / "flagella_restart_bad";
+  std::filesystem::remove_all(dir);
+  RunSteps(kScene + " -checkpoint_interval 1e-5", dir, 20);
+  const std::string file = dir + "/checkpoint_20.h5";
+  ASSERT_TRUE(std::filesystem::exists(file));
+  for (const char *bad : {"-grid_n 32", "-rod_length 2", "-rods 1"}) {
+    PetscOptionsClear(nullptr);
+    PetscOptionsInsertString(nullptr, (kScene + " " + bad + " -restart " + file + " -output_dir " +
+                                       dir + " -allow_unused_options")
+                                          .c_str());
+    Simulation sim;
+    PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
+    EXPECT_NE(sim.Setup(PETSC_COMM_WORLD), 0) << bad;
+    PetscPopErrorHandler();
+    sim.Destroy();
+  }
+  PetscOptionsClear(nullptr);
+  std::filesystem::remove_all(dir);
+}
+
+} // namespace
