@@ -11,6 +11,7 @@ add_library(flagella_core
   coupling.cpp
   simulation.cpp
   diagnostics.cpp
+  markers.cpp
   simulation_checkpoint.cpp
   motor.cpp
   rod.cpp

@@ -70,6 +70,26 @@ PetscErrorCode RemoveMean(const Grid &grid, Vec v) {
   PetscFunctionReturn(0);
 }
 
+// -log_view stages of one coupling evaluation.
+struct Stages {
+  PetscLogStage loads, spread, fluid, interpolate;
+};
+
+PetscErrorCode GetStages(Stages &stages) {
+  static Stages registered;
+  static bool done = false;
+  PetscFunctionBeginUser;
+  if (!done) {
+    PetscCall(PetscLogStageRegister("Rod loads", &registered.loads));
+    PetscCall(PetscLogStageRegister("Spreading", &registered.spread));
+    PetscCall(PetscLogStageRegister("Fluid solve", &registered.fluid));
+    PetscCall(PetscLogStageRegister("Interpolation", &registered.interpolate));
+    done = true;
+  }
+  stages = registered;
+  PetscFunctionReturn(0);
+}
+
 } // namespace
 
 PetscErrorCode StokesModelCreate(const Grid &grid, const FluidParams &params,
@@ -172,8 +192,13 @@ void IBCoupling::ComputeLoads(double t, std::vector<RodNodes> &nodes,
 
 PetscErrorCode IBCoupling::Evaluate(double t, PetscReal dt, std::vector<RodNodes> &nodes,
                                     std::vector<RodVelocities> &velocities) {
+  Stages stages;
   PetscFunctionBeginUser;
+  PetscCall(GetStages(stages));
+  PetscCall(PetscLogStagePush(stages.loads));
   ComputeLoads(t, nodes, loads_);
+  PetscCall(PetscLogStagePop());
+  PetscCall(PetscLogStagePush(stages.spread));
   const bool spread_motor = params_.motor_reaction == MOTOR_REACTION_SPREAD;
   X_.clear(), f_.clear(), n_.clear();
   for (size_t r = 0; r < nodes.size(); ++r)
@@ -184,11 +209,16 @@ PetscErrorCode IBCoupling::Evaluate(double t, PetscReal dt, std::vector<RodNodes
     }
   PetscCall(transfer_.Spread(X_, f_, n_, fb_));
   PetscCall(RemoveMean(*grid_, fb_));
+  PetscCall(PetscLogStagePop());
+  PetscCall(PetscLogStagePush(stages.fluid));
   PetscCall(fluid_->Velocity(fb_, dt, u_));
+  PetscCall(PetscLogStagePop());
 
+  PetscCall(PetscLogStagePush(stages.interpolate));
   X_.clear();
   for (const auto &rod : nodes) X_.insert(X_.end(), rod.X.begin(), rod.X.end());
   PetscCall(transfer_.Interpolate(u_, X_, U_, W_));
+  PetscCall(PetscLogStagePop());
 
   velocities.resize(nodes.size());
   size_t j = 0;

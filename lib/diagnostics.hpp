@@ -45,10 +45,12 @@ namespace flagella {
 double LinkingNumber(const std::vector<Eigen::Vector3d> &a, const std::vector<Eigen::Vector3d> &b);
 
 // Mean distance between nodes k of two rods over the distal half (k >= M/2 of the shorter).
-double DistalSeparation(const std::vector<Eigen::Vector3d> &a, const std::vector<Eigen::Vector3d> &b);
+double DistalSeparation(const std::vector<Eigen::Vector3d> &a,
+                        const std::vector<Eigen::Vector3d> &b);
 
 // Azimuth (rad) of `tip` about the line through `base` along `axis`, in the frame
 // (e1, e2, axis) with e1 the projection of x-hat (or y-hat when the axis is along x).
-double Azimuth(const Eigen::Vector3d &tip, const Eigen::Vector3d &base, const Eigen::Vector3d &axis);
+double Azimuth(const Eigen::Vector3d &tip, const Eigen::Vector3d &base,
+               const Eigen::Vector3d &axis);
 
 } // namespace flagella

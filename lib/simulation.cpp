@@ -144,6 +144,14 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
     PetscCall(CouplingParamsFromOptions(comm, coupling_params_));
     PetscCall(coupling_.Setup(grid_, rods_, coupling_params_, fluid_.get()));
   }
+  PetscCall(MarkerSeedingFromOptions(comm, {length[0], length[1], length[2]}, markers_enabled_,
+                                     seeding_));
+  PetscCheck(!markers_enabled_ || have_grid_, comm, PETSC_ERR_ARG_INCOMP,
+             "-markers needs a fluid to move in; -fluid_model none has none");
+  if (markers_enabled_)
+    SeedMarkers(seeding_, {length[0], length[1], length[2]}, 0, markers_X_, markers_seed_time_);
+  PetscCall(PetscOptionsHasHelp(nullptr, &help_only_));
+  if (help_only_) PetscFunctionReturn(0); // -help lists the options; nothing is written
   PetscCall(CheckUnusedOptions());
   if (!params_.restart.empty()) PetscCall(ReadCheckpoint(params_.restart));
 
@@ -157,6 +165,7 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscCall(PetscOptionsView(nullptr, viewer));
   PetscCall(PetscViewerDestroy(&viewer));
   rods_series_ = TimeSeriesIndex(params_.output_dir + "/rods.pvd");
+  markers_series_ = TimeSeriesIndex(params_.output_dir + "/markers.pvd");
   if (!params_.restart.empty()) {
     PetscInt step;
     PetscReal t;
@@ -244,7 +253,22 @@ PetscErrorCode Simulation::PostStep(TS ts) {
   PetscCall(TSGetSolution(ts, &Y));
   PetscCall(RodStateNormalizeAndImposeMotors(sim->rods_, t, Y));
   PetscCall(sim->CheckState(step, t, Y));
+  if (sim->markers_enabled_ && !sim->Stopped()) PetscCall(sim->MoveMarkers(t, t - sim->t_prev_));
   if (sim->Stopped()) PetscCall(TSSetConvergedReason(ts, TS_CONVERGED_USER));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::MoveMarkers(PetscReal t, PetscReal dt) {
+  PetscFunctionBeginUser;
+  // Forward Euler with the velocity of the step's last right-hand side.
+  PetscCall(InterpolatePoints(grid_, (int)coupling_params_.kernel_width, Staggering::Face,
+                              coupling_.FluidVelocity(), markers_X_, markers_U_));
+  for (size_t k = 0; k < markers_X_.size(); ++k) markers_X_[k] += dt * markers_U_[k];
+  const std::array<double, 3> box = {grid_.length[0], grid_.length[1], grid_.length[2]};
+  while (next_seeding_ < seeding_.times.size() && t >= seeding_.times[next_seeding_]) {
+    SeedMarkers(seeding_, box, t, markers_X_, markers_seed_time_);
+    ++next_seeding_;
+  }
   PetscFunctionReturn(0);
 }
 
@@ -261,6 +285,8 @@ PetscErrorCode Simulation::CheckState(PetscInt step, PetscReal t, Vec Y) {
     if (!why.str().empty()) break;
     const RodMaxStrain s = MaxStrains(rods_.rods[r].material, rods_.rods[r].ds, nodes_[r]);
     const double worst = std::max({s.shear1, s.shear2, s.stretch});
+    if (r == 0) max_strain_ = 0;
+    max_strain_ = std::max(max_strain_, worst);
     if (!(worst <= params_.max_strain))
       why << "rod " << r << " max strain " << worst << " (shear " << s.shear1 << ", " << s.shear2
           << ", stretch " << s.stretch << ") exceeds -max_strain " << params_.max_strain;
@@ -301,15 +327,19 @@ PetscErrorCode Simulation::Monitor(TS ts, PetscInt step, PetscReal t, Vec Y, voi
     const double eta = per_step * (t_max - t) / dt;
     PetscCall(PetscPrintf(sim->comm_,
                           "step %" PetscInt_FMT "  t %.6e s  dt %.3e s  %5.1f%%  %.3e s/step  "
-                          "ETA %.0f s\n",
-                          step, (double)t, (double)dt, 100 * t / t_max, per_step, eta));
+                          "ETA %.0f s  max strain %.2e\n",
+                          step, (double)t, (double)dt, 100 * t / t_max, per_step, eta,
+                          sim->max_strain_));
     sim->wall_last_progress_ = wall;
   }
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode Simulation::WriteOutput(PetscInt step, PetscReal t, Vec Y) {
+  static PetscLogStage stage = -1;
   PetscFunctionBeginUser;
+  if (stage < 0) PetscCall(PetscLogStageRegister("Output", &stage));
+  PetscCall(PetscLogStagePush(stage));
   PetscCall(RodStateGetNodes(rods_, Y, nodes_));
   velocities_.resize(nodes_.size());
   if (params_.model == FLUID_MODEL_NONE) {
@@ -339,6 +369,7 @@ PetscErrorCode Simulation::WriteOutput(PetscInt step, PetscReal t, Vec Y) {
     PetscCall(WriteRodFiles(step, t));
     PetscCall(WriteDiagnostics(step, t));
   }
+  PetscCall(PetscLogStagePop());
   PetscFunctionReturn(0);
 }
 
@@ -374,6 +405,14 @@ PetscErrorCode Simulation::WriteRodFiles(PetscInt step, PetscReal t) {
   rods_series_.Add(t, name);
   PetscCheck(rods_series_.Write(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
              "cannot write %s/rods.pvd", params_.output_dir.c_str());
+  if (markers_enabled_) {
+    const std::string markers = "markers_" + std::to_string(step) + ".vtp";
+    PetscCheck(
+        WriteMarkerPolyData(params_.output_dir + "/" + markers, markers_X_, markers_seed_time_) &&
+            (markers_series_.Add(t, markers), markers_series_.Write()),
+        PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot write %s/%s", params_.output_dir.c_str(),
+        markers.c_str());
+  }
   PetscFunctionReturn(0);
 }
 
@@ -418,6 +457,7 @@ PetscErrorCode Simulation::WriteDiagnostics(PetscInt step, PetscReal t) {
 
 PetscErrorCode Simulation::Run() {
   PetscFunctionBeginUser;
+  if (help_only_) PetscFunctionReturn(0);
   PetscCall(TSSolve(ts_, Y_));
   if (Stopped()) {
     PetscCall(PetscPrintf(comm_, "flagella: %s\n", stop_reason_.c_str()));

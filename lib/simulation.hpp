@@ -12,6 +12,7 @@
 #pragma once
 
 #include "coupling.hpp"
+#include "markers.hpp"
 #include "rod_drag.hpp"
 #include "vtk_output.hpp"
 
@@ -61,6 +62,7 @@ private:
   PetscErrorCode WriteRodFiles(PetscInt step, PetscReal t);
   PetscErrorCode WriteDiagnostics(PetscInt step, PetscReal t);
   PetscErrorCode CheckState(PetscInt step, PetscReal t, Vec Y);
+  PetscErrorCode MoveMarkers(PetscReal t, PetscReal dt);
   static PetscErrorCode PreStep(TS ts);
   // HDF5 checkpoints (simulation_checkpoint.cpp).
   PetscErrorCode WriteCheckpoint(PetscInt step, PetscReal t, PetscReal dt, Vec Y);
@@ -81,7 +83,13 @@ private:
   LocalDragProblem drag_problem_;
   TS ts_ = nullptr;
   Vec Y_ = nullptr;
-  TimeSeriesIndex rods_series_{""};
+  TimeSeriesIndex rods_series_{""}, markers_series_{""};
+  // Tracer markers (markers.hpp): positions, seeding times, and the next seeding to do.
+  PetscBool markers_enabled_ = PETSC_FALSE;
+  MarkerSeeding seeding_;
+  std::vector<Eigen::Vector3d> markers_X_, markers_U_;
+  std::vector<double> markers_seed_time_;
+  size_t next_seeding_ = 0; // index into seeding_.times
   PetscReal next_output_ = 0, next_checkpoint_ = 0;
   // The state before the current step, kept so that a run stopped by an instability can
   // checkpoint its last good state.
@@ -89,7 +97,9 @@ private:
   PetscReal t_prev_ = 0, dt_prev_ = 0;
   PetscInt step_prev_ = 0;
   std::string stop_reason_;
+  PetscBool help_only_ = PETSC_FALSE;
   double wall_start_ = 0, wall_last_progress_ = 0;
+  double max_strain_ = 0; // of the last step, over all rods
   std::vector<RodNodes> nodes_;
   std::vector<RodLoads> loads_;
   std::vector<RodVelocities> velocities_;

@@ -9,8 +9,6 @@
 #include "simulation.hpp"
 
 #include <petscviewerhdf5.h>
-#include <vtkXMLDataElement.h>
-#include <vtkXMLUtilities.h>
 
 #include <cstdio>
 #include <fstream>
@@ -113,6 +111,12 @@ PetscErrorCode Simulation::WriteCheckpoint(PetscInt step, PetscReal t, PetscReal
     PetscCall(PetscObjectSetName((PetscObject)fluid_->StateVelocity(), "fluid_velocity"));
     PetscCall(VecView(fluid_->StateVelocity(), viewer));
   }
+  const PetscInt markers = (PetscInt)markers_X_.size();
+  if (markers) {
+    PetscCall(WriteRootArray(viewer, comm_, "markers", markers_X_.data()->data(), 3 * markers));
+    PetscCall(
+        WriteRootArray(viewer, comm_, "marker_seed_time", markers_seed_time_.data(), markers));
+  }
   const PetscInt rods = (PetscInt)rods_.rods.size(), nodes = rods_.NumNodes();
   PetscCall(PetscViewerHDF5WriteAttribute(viewer, "rods", "time", PETSC_REAL, &t));
   PetscCall(PetscViewerHDF5WriteAttribute(viewer, "rods", "step", PETSC_INT, &step));
@@ -123,6 +127,9 @@ PetscErrorCode Simulation::WriteCheckpoint(PetscInt step, PetscReal t, PetscReal
                                           &next_checkpoint_));
   PetscCall(PetscViewerHDF5WriteAttribute(viewer, "rods", "rod_count", PETSC_INT, &rods));
   PetscCall(PetscViewerHDF5WriteAttribute(viewer, "rods", "nodes", PETSC_INT, &nodes));
+  PetscCall(PetscViewerHDF5WriteAttribute(viewer, "rods", "markers", PETSC_INT, &markers));
+  const PetscInt seedings = (PetscInt)next_seeding_;
+  PetscCall(PetscViewerHDF5WriteAttribute(viewer, "rods", "marker_seedings", PETSC_INT, &seedings));
   const PetscInt grid_n[3] = {have_grid_ ? grid_.n[0] : 0, have_grid_ ? grid_.n[1] : 0,
                               have_grid_ ? grid_.n[2] : 0};
   for (int d = 0; d < 3; ++d) {
@@ -198,6 +205,20 @@ PetscErrorCode Simulation::ReadCheckpoint(const std::string &path) {
     PetscCall(PetscObjectSetName((PetscObject)fluid_->StateVelocity(), "fluid_velocity"));
     PetscCall(VecLoad(fluid_->StateVelocity(), viewer));
   }
+  PetscInt markers, seedings;
+  PetscCall(PetscViewerHDF5ReadAttribute(viewer, "rods", "markers", PETSC_INT, nullptr, &markers));
+  PetscCall(PetscViewerHDF5ReadAttribute(viewer, "rods", "marker_seedings", PETSC_INT, nullptr,
+                                         &seedings));
+  PetscCheck((markers > 0) == (bool)markers_enabled_, comm_, PETSC_ERR_ARG_INCOMP,
+             "-restart %s: the checkpoint has %" PetscInt_FMT " markers but -markers is %s",
+             path.c_str(), markers, markers_enabled_ ? "given" : "not given");
+  markers_X_.resize(markers);
+  markers_seed_time_.resize(markers);
+  if (markers) {
+    PetscCall(ReadRootArray(viewer, comm_, "markers", markers_X_.data()->data(), 3 * markers));
+    PetscCall(ReadRootArray(viewer, comm_, "marker_seed_time", markers_seed_time_.data(), markers));
+  }
+  next_seeding_ = (size_t)seedings;
   PetscCall(PetscViewerDestroy(&viewer));
   PetscCall(TSSetTime(ts_, t));
   PetscCall(TSSetStepNumber(ts_, step));
@@ -208,18 +229,13 @@ PetscErrorCode Simulation::ReadCheckpoint(const std::string &path) {
 PetscErrorCode Simulation::RestoreOutputIndex(PetscInt step, PetscReal t) {
   PetscFunctionBeginUser;
   if (rank_ == 0) {
-    const std::string index = params_.output_dir + "/rods.pvd";
-    if (vtkXMLDataElement *root = vtkXMLUtilities::ReadElementFromFile(index.c_str())) {
-      vtkXMLDataElement *collection =
-          root->GetNumberOfNestedElements() ? root->GetNestedElement(0) : nullptr;
-      for (int i = 0; collection && i < collection->GetNumberOfNestedElements(); ++i) {
-        vtkXMLDataElement *ds = collection->GetNestedElement(i);
-        rods_series_.Add(std::atof(ds->GetAttribute("timestep")), ds->GetAttribute("file"));
-      }
-      root->Delete();
+    bool ok = true;
+    for (TimeSeriesIndex *series : {&rods_series_, &markers_series_}) {
+      series->Read();
+      series->Truncate(t);
+      ok = ok && series->Write();
     }
-    rods_series_.Truncate(t);
-    PetscCheck(rods_series_.Write() && TruncateCsv(params_.output_dir + "/rods.csv", step) &&
+    PetscCheck(ok && TruncateCsv(params_.output_dir + "/rods.csv", step) &&
                    TruncateCsv(params_.output_dir + "/pairs.csv", step),
                PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
                "-restart: cannot update the output index of %s", params_.output_dir.c_str());

@@ -12,6 +12,7 @@
 #include <vtkXMLUtilities.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <sstream>
 
 namespace flagella {
@@ -30,6 +31,20 @@ bool RenameInto(const std::string &tmp, const std::string &path) {
   if (std::rename(tmp.c_str(), path.c_str()) == 0) return true;
   std::remove(tmp.c_str());
   return false;
+}
+
+bool WritePolyData(const std::string &path, vtkPolyData *poly) {
+  const std::string tmp = path + ".tmp";
+  vtkNew<vtkXMLPolyDataWriter> writer;
+  writer->SetFileName(tmp.c_str());
+  writer->SetInputData(poly);
+  writer->SetDataModeToAppended();
+  writer->EncodeAppendedDataOff();
+  if (writer->Write() != 1) {
+    std::remove(tmp.c_str());
+    return false;
+  }
+  return RenameInto(tmp, path);
 }
 
 } // namespace
@@ -68,17 +83,27 @@ bool WriteRodPolyData(const std::string &path, const RodPolyData &data) {
     for (vtkIdType k = 0; k < count; ++k) a->SetValue(k, values[k]);
     poly->GetPointData()->AddArray(a);
   }
-  const std::string tmp = path + ".tmp";
-  vtkNew<vtkXMLPolyDataWriter> writer;
-  writer->SetFileName(tmp.c_str());
-  writer->SetInputData(poly);
-  writer->SetDataModeToAppended();
-  writer->EncodeAppendedDataOff();
-  if (writer->Write() != 1) {
-    std::remove(tmp.c_str());
-    return false;
+  return WritePolyData(path, poly);
+}
+
+bool WriteMarkerPolyData(const std::string &path, const std::vector<Eigen::Vector3d> &X,
+                         const std::vector<double> &seed_time) {
+  const vtkIdType count = (vtkIdType)X.size();
+  vtkNew<vtkPoints> points;
+  points->SetDataTypeToDouble();
+  points->SetNumberOfPoints(count);
+  vtkNew<vtkCellArray> verts;
+  for (vtkIdType k = 0; k < count; ++k) {
+    points->SetPoint(k, X[k].data());
+    verts->InsertNextCell(1, &k);
   }
-  return RenameInto(tmp, path);
+  vtkNew<vtkPolyData> poly;
+  poly->SetPoints(points);
+  poly->SetVerts(verts);
+  auto t = MakeArray("seed_time", 1, count);
+  for (vtkIdType k = 0; k < count; ++k) t->SetValue(k, seed_time[k]);
+  poly->GetPointData()->AddArray(t);
+  return WritePolyData(path, poly);
 }
 
 void TimeSeriesIndex::Truncate(double time) {
@@ -86,6 +111,19 @@ void TimeSeriesIndex::Truncate(double time) {
   for (const auto &e : entries_)
     if (e.first <= time) kept.push_back(e);
   entries_ = std::move(kept);
+}
+
+void TimeSeriesIndex::Read() {
+  entries_.clear();
+  vtkXMLDataElement *root = vtkXMLUtilities::ReadElementFromFile(path_.c_str());
+  if (!root) return;
+  if (vtkXMLDataElement *collection = root->FindNestedElementWithName("Collection"))
+    for (int i = 0; i < collection->GetNumberOfNestedElements(); ++i) {
+      vtkXMLDataElement *ds = collection->GetNestedElement(i);
+      if (ds->GetAttribute("timestep") && ds->GetAttribute("file"))
+        entries_.emplace_back(std::atof(ds->GetAttribute("timestep")), ds->GetAttribute("file"));
+    }
+  root->Delete();
 }
 
 bool TimeSeriesIndex::Write() const {

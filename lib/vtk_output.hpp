@@ -22,6 +22,11 @@ struct RodPolyData {
 // Returns false (and leaves no file) when writing fails.
 bool WriteRodPolyData(const std::string &path, const RodPolyData &data);
 
+// Writes tracer markers as points (one vertex cell each) with the point array `seed_time`,
+// through a temporary file like WriteRodPolyData. Call on one rank.
+bool WriteMarkerPolyData(const std::string &path, const std::vector<Eigen::Vector3d> &X,
+                         const std::vector<double> &seed_time);
+
 // A .pvd collection: datasets with their times. Write() rewrites the whole index through a
 // temporary file that is renamed into place.
 class TimeSeriesIndex {
@@ -30,6 +35,8 @@ public:
   void Add(double time, const std::string &file) { entries_.emplace_back(time, file); }
   // Forgets entries later than `time` (used when a run restarts from a checkpoint).
   void Truncate(double time);
+  // Replaces the entries by those of the file at the index's path, if it exists.
+  void Read();
   bool Write() const;
   const std::vector<std::pair<double, std::string>> &entries() const { return entries_; }
 

@@ -75,3 +75,10 @@ endforeach()
 flagella_add_executable(test_restart test_restart.cpp)
 flagella_add_test(restart EXE test_restart LABELS regression)
 flagella_add_test(restart_np2 EXE test_restart NP 2 LABELS regression)
+
+# A short run of a pair, then postprocess/*.py on its output: each must write a non-empty PNG.
+add_test(NAME postprocess_scripts
+  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/postprocess_test.sh $<TARGET_FILE:flagella>
+          ${CMAKE_BINARY_DIR}/postprocess_test
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(postprocess_scripts PROPERTIES LABELS regression TIMEOUT 120)

@@ -26,8 +26,8 @@ std::string TempDir() {
   return std::string(mkdtemp(tmpl));
 }
 
-// Runs a scene on `comm` from options and returns the final rods.
-std::vector<RodNodes> RunScene(MPI_Comm comm, const std::string &options) {
+// A new temporary directory, the same on every rank of comm.
+std::string SharedTempDir(MPI_Comm comm) {
   PetscMPIInt rank;
   MPI_Comm_rank(comm, &rank);
   std::string dir = rank == 0 ? TempDir() : std::string();
@@ -35,6 +35,14 @@ std::vector<RodNodes> RunScene(MPI_Comm comm, const std::string &options) {
   MPI_Bcast(&length, 1, MPI_INT, 0, comm);
   dir.resize(length);
   MPI_Bcast(dir.data(), length, MPI_CHAR, 0, comm);
+  return dir;
+}
+
+// Runs a scene on `comm` from options and returns the final rods.
+std::vector<RodNodes> RunScene(MPI_Comm comm, const std::string &options) {
+  PetscMPIInt rank;
+  MPI_Comm_rank(comm, &rank);
+  const std::string dir = SharedTempDir(comm);
   PetscOptionsClear(nullptr);
   PetscOptionsInsertString(nullptr, (options + " -output_dir " + dir).c_str());
   Simulation sim;
@@ -283,21 +291,21 @@ TEST(Dynamics, RungeKuttaAndAdaptiveStepsAgreeWithEuler) {
 }
 
 TEST(Dynamics, UnstableStepStopsWithMessage) {
-  std::string dir = TempDir();
+  const std::string dir = SharedTempDir(PETSC_COMM_WORLD);
   PetscOptionsClear(nullptr);
-  PetscOptionsInsertString(nullptr,
-                           (std::string(kSmallScene) + " -ts_dt 1e-5 -output_dir " + dir).c_str());
+  PetscOptionsInsertString(nullptr, (std::string(kSmallScene) + " -ts_dt 1e-5 -output_dir " + dir).c_str());
   Simulation sim;
   ASSERT_EQ(sim.Setup(PETSC_COMM_WORLD), 0);
   ASSERT_EQ(sim.Run(), 0);
   EXPECT_TRUE(sim.Stopped());
   EXPECT_NE(sim.StopReason().find("unstable at step"), std::string::npos) << sim.StopReason();
   EXPECT_NE(sim.StopReason().find("strain"), std::string::npos) << sim.StopReason();
-  std::vector<RodNodes> nodes;
-  RodStateGetNodes(sim.Rods(), sim.State(), nodes);
   sim.Destroy();
   PetscOptionsClear(nullptr);
-  std::filesystem::remove_all(dir);
+  MPI_Barrier(PETSC_COMM_WORLD);
+  PetscMPIInt rank;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+  if (rank == 0) std::filesystem::remove_all(dir);
 }
 
 TEST(Dynamics, UnusedOptionIsAnError) {

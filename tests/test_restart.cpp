@@ -17,6 +17,15 @@ const std::string kScene = "-grid_n 16 -domain_length 4 -rods 2 -rod_length 1.5 
                            "-rod1_motor_frequency 102 -fluid_solver fft -ts_type euler "
                            "-ts_dt 5e-7 -ts_exact_final_time stepover -output_interval 2e-5";
 
+// Removes a directory on rank 0 once every rank is done with it.
+void RemoveDir(const std::string &dir) {
+  PetscMPIInt rank;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+  MPI_Barrier(PETSC_COMM_WORLD);
+  if (rank == 0) std::filesystem::remove_all(dir);
+  MPI_Barrier(PETSC_COMM_WORLD);
+}
+
 std::string Slurp(const std::string &path) {
   std::ifstream in(path);
   std::stringstream s;
@@ -52,7 +61,7 @@ TEST_P(Restart, ContinuesExactly) {
   const std::string scene = kScene + " " + GetParam();
   const std::string base = std::filesystem::temp_directory_path() / "flagella_restart";
   const std::string whole = base + "_whole", split = base + "_split";
-  std::filesystem::remove_all(whole), std::filesystem::remove_all(split);
+  RemoveDir(whole), RemoveDir(split);
   const int n = 120;
   // 120 steps of 5e-7 s = 6e-5 s: checkpoints every 3e-5 s fall on steps 60 and 120.
   const auto a = RunSteps(scene + " -checkpoint_interval 3e-5", whole, 2 * n);
@@ -67,7 +76,7 @@ TEST_P(Restart, ContinuesExactly) {
   EXPECT_EQ(Slurp(whole + "/pairs.csv"), Slurp(split + "/pairs.csv"));
   EXPECT_EQ(Slurp(whole + "/rods.pvd"), Slurp(split + "/rods.pvd"));
   EXPECT_GT(Slurp(whole + "/pairs.csv").size(), 100u);
-  std::filesystem::remove_all(whole), std::filesystem::remove_all(split);
+  RemoveDir(whole), RemoveDir(split);
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, Restart,
@@ -75,7 +84,7 @@ INSTANTIATE_TEST_SUITE_P(Models, Restart,
 
 TEST(RestartErrors, MismatchedRodsOrGridAreRejected) {
   const std::string dir = std::filesystem::temp_directory_path() / "flagella_restart_bad";
-  std::filesystem::remove_all(dir);
+  RemoveDir(dir);
   RunSteps(kScene + " -checkpoint_interval 1e-5", dir, 20);
   const std::string file = dir + "/checkpoint_20.h5";
   ASSERT_TRUE(std::filesystem::exists(file));
@@ -91,7 +100,7 @@ TEST(RestartErrors, MismatchedRodsOrGridAreRejected) {
     sim.Destroy();
   }
   PetscOptionsClear(nullptr);
-  std::filesystem::remove_all(dir);
+  RemoveDir(dir);
 }
 
 } // namespace
