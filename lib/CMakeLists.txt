@@ -7,6 +7,7 @@ add_library(flagella_core
   ib_transfer.cpp
   repulsion.cpp
   vtk_output.cpp
+  fluid_output.cpp
   load_laws.cpp
   coupling.cpp
   simulation.cpp
@@ -21,4 +22,4 @@ add_library(flagella_core
 target_include_directories(flagella_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(flagella_core PUBLIC
   PkgConfig::PETSC PkgConfig::HDF5 MPI::MPI_CXX MPI::MPI_C Eigen3::Eigen
-  VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOParallelXML)
+  VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOParallelXML VTK::ParallelMPI)

@@ -89,6 +89,23 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   }
   PetscCall(FluidParamsFromOptions(comm, nullptr, fluid_params_));
   PetscCall(RodSetFromOptions(comm, params_.rods, length[0] / n[0], rods_));
+  if (params_.model != FLUID_MODEL_NONE)
+    for (size_t r = 0; r < rods_.rods.size(); ++r) {
+      // Rod positions are not wrapped: a rod must start inside the periodic box.
+      const RodParams &rod = rods_.rods[r];
+      const Eigen::Vector3d axis = TriadFromQuaternion(rod.motor->Orientation(0)).col(2);
+      const Eigen::Vector3d a = rod.motor_position, b = a + rod.length * axis;
+      bool inside = true;
+      for (int d = 0; d < 3; ++d)
+        inside = inside && std::min(a[d], b[d]) >= 0 && std::max(a[d], b[d]) <= length[d];
+      PetscCheck(
+          inside, comm, PETSC_ERR_ARG_OUTOFRANGE,
+          "rod %zu does not fit in the box: it starts straight from (%g, %g, %g) to (%g, %g, "
+          "%g) um, outside [0, %g] x [0, %g] x [0, %g] um; check -rod%zu_motor_position, "
+          "-rod%zu_motor_axis, -rod%zu_length and -domain_length",
+          r, a[0], a[1], a[2], b[0], b[1], b[2], (double)length[0], (double)length[1],
+          (double)length[2], r, r, r);
+    }
   PetscCall(RodStateCreate(PETSC_COMM_SELF, rods_, &Y_));
   PetscCall(RodStateSetInitial(rods_, 0, Y_));
   PetscCall(VecDuplicate(Y_, &Y_prev_));

@@ -82,3 +82,9 @@ add_test(NAME postprocess_scripts
           ${CMAKE_BINARY_DIR}/postprocess_test
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(postprocess_scripts PROPERTIES LABELS regression TIMEOUT 120)
+
+add_test(NAME bad_input COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bad_input_test.sh
+  $<TARGET_FILE:flagella> ${CMAKE_BINARY_DIR}/bad_input WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME blowup_stop COMMAND bash ${PROJECT_SOURCE_DIR}/tests/blowup_test.sh
+  $<TARGET_FILE:flagella> ${CMAKE_BINARY_DIR}/blowup WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(bad_input blowup_stop PROPERTIES LABELS regression)
