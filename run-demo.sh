@@ -8,3 +8,5 @@ cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j"$(nproc)" --target flagella
 build/app/flagella -options_file options/quick_single_ccw.opts "$@"
 /usr/bin/python3 postprocess/plot_rods.py output/quick_single_ccw
+/usr/bin/python3 postprocess/plot_diagnostics.py output/quick_single_ccw
+/usr/bin/python3 postprocess/render_snapshots.py output/quick_single_ccw

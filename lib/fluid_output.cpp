@@ -42,8 +42,8 @@ PetscErrorCode CreateBoxDA(const Grid &grid, PetscInt dof, DM *da) {
   const PetscInt *l[3];
 
   PetscFunctionBeginUser;
-  PetscCall(DMDAGetInfo(grid.cell, nullptr, nullptr, nullptr, nullptr, &m[0], &m[1], &m[2],
-                        nullptr, nullptr, nullptr, nullptr, nullptr, nullptr));
+  PetscCall(DMDAGetInfo(grid.cell, nullptr, nullptr, nullptr, nullptr, &m[0], &m[1], &m[2], nullptr,
+                        nullptr, nullptr, nullptr, nullptr, nullptr));
   PetscCall(DMDAGetOwnershipRanges(grid.cell, &l[0], &l[1], &l[2]));
   PetscCall(DMDACreate3d(grid.comm, DM_BOUNDARY_PERIODIC, DM_BOUNDARY_PERIODIC,
                          DM_BOUNDARY_PERIODIC, DMDA_STENCIL_BOX, grid.n[0], grid.n[1], grid.n[2],
@@ -168,8 +168,10 @@ PetscErrorCode WriteSerial(const Grid &grid, vtkImageData *image, const std::str
   writer->EncodeAppendedDataOff();
   bool ok = writer->Write() == 1;
   std::error_code ec;
-  if (ok) ok = MoveInto(tmp, path);
-  else std::filesystem::remove(tmp, ec);
+  if (ok)
+    ok = MoveInto(tmp, path);
+  else
+    std::filesystem::remove(tmp, ec);
   PetscCheck(ok, grid.comm, PETSC_ERR_FILE_WRITE, "WriteFluidFields: could not write %s",
              path.c_str());
   PetscFunctionReturn(0);
@@ -222,8 +224,10 @@ PetscErrorCode WriteParallel(const Grid &grid, vtkImageData *image, const std::s
 
   std::error_code ec;
   PetscCall(AllAgree(grid.comm, &ok));
-  if (ok) ok = MoveInto(stage + "/" + own_piece, dir + "/" + own_piece);
-  else std::filesystem::remove(stage + "/" + own_piece, ec);
+  if (ok)
+    ok = MoveInto(stage + "/" + own_piece, dir + "/" + own_piece);
+  else
+    std::filesystem::remove(stage + "/" + own_piece, ec);
   PetscCall(AllAgree(grid.comm, &ok));
   if (rank == 0) {
     if (ok) ok = MoveInto(stage + "/" + file, dir + "/" + file);
@@ -260,8 +264,10 @@ PetscErrorCode WriteFluidFields(const Grid &grid, Vec u, Vec p, const std::strin
   PetscCall(DMDestroy(&box3));
 
   const std::string file = basename + (size == 1 ? ".vti" : ".pvti");
-  if (size == 1) PetscCall(WriteSerial(grid, image, dir, file));
-  else PetscCall(WriteParallel(grid, image, dir, basename, file));
+  if (size == 1)
+    PetscCall(WriteSerial(grid, image, dir, file));
+  else
+    PetscCall(WriteParallel(grid, image, dir, basename, file));
   if (written_file) *written_file = file;
   PetscFunctionReturn(0);
 }

@@ -1,9 +1,9 @@
 // ParaView output of the fluid fields at one time: VTK ImageData whose points are the cell
 // centres ((i+1/2)h, (j+1/2)h, (k+1/2)h), i.e. origin (h/2, h/2, h/2), spacing h and
 // dimensions N_x x N_y x N_z, with the point arrays
-//   velocity  (um/s)       U_a(i)     = (u_a(i) + u_a(i + e_a)) / 2                 faces -> cells
-//   vorticity (1/s)        W_a(i)     = (w_a(i) + w_a(i + e_b) + w_a(i + e_c)
-//                                        + w_a(i + e_b + e_c)) / 4,  w = C_fe u       edges -> cells
+//   velocity  (um/s)       U_a(i) = (u_a(i) + u_a(i + e_a)) / 2                 (faces -> cells)
+//   vorticity (1/s)        W_a(i) = (w_a(i) + w_a(i + e_b) + w_a(i + e_c) + w_a(i + e_b + e_c))/4
+//                          with w = C_fe u                                      (edges -> cells)
 //   pressure  (g/(um s^2)) the cell values, when given
 // with (a,b,c) a cyclic permutation of (x,y,z) and indices periodic (grid.hpp). The image
 // itself is not periodic: it stops at the last cell centre, so the plane x = L is not repeated.

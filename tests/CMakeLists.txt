@@ -88,3 +88,7 @@ add_test(NAME bad_input COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bad_input_test.
 add_test(NAME blowup_stop COMMAND bash ${PROJECT_SOURCE_DIR}/tests/blowup_test.sh
   $<TARGET_FILE:flagella> ${CMAKE_BINARY_DIR}/blowup WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(bad_input blowup_stop PROPERTIES LABELS regression)
+
+flagella_add_executable(test_fluid_output test_fluid_output.cpp)
+flagella_add_test(fluid_output EXE test_fluid_output LABELS unit)
+flagella_add_test(fluid_output_np2 EXE test_fluid_output NP 2 LABELS unit)
