@@ -180,7 +180,7 @@ PetscErrorCode WriteSerial(const Grid &grid, vtkImageData *image, const std::str
 // vtkXMLPImageDataWriter, one piece per rank, gathers the pieces' extents over an MPI controller
 // on grid.comm and writes the summary on rank 0 after every piece is written. It names the
 // pieces after the summary (<base>_<piece>.vti, listed relative to it), so everything is written
-// into the staging directory dir/<basename>.tmp and then moved next to `dir`, summary last.
+// into the staging directory dir/<basename>.tmp and then moved into `dir`, the summary last.
 PetscErrorCode WriteParallel(const Grid &grid, vtkImageData *image, const std::string &dir,
                              const std::string &basename, const std::string &file) {
   PetscMPIInt rank, size;
@@ -220,7 +220,6 @@ PetscErrorCode WriteParallel(const Grid &grid, vtkImageData *image, const std::s
   writer->SetDataModeToAppended();
   writer->EncodeAppendedDataOff();
   ok = writer->Write() == 1;
-  writer->SetController(nullptr);
 
   std::error_code ec;
   PetscCall(AllAgree(grid.comm, &ok));

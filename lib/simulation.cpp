@@ -2,6 +2,7 @@
 #include "simulation.hpp"
 
 #include "diagnostics.hpp"
+#include "fluid_output.hpp"
 
 #include <sys/stat.h>
 
@@ -61,6 +62,10 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
       "Simulation", params_.checkpoint_interval, &params_.checkpoint_interval, nullptr));
   PetscCall(PetscOptionsString("-restart", "Continue the run from this checkpoint file",
                                "Simulation", restart, restart, sizeof(restart), nullptr));
+  PetscCall(PetscOptionsBool("-output_fluid",
+                             "Write velocity, vorticity and pressure at the cell centres at output "
+                             "times (fluid.pvd)",
+                             "Simulation", params_.output_fluid, &params_.output_fluid, nullptr));
   PetscCall(PetscOptionsBool("-allow_unused_options",
                              "Run even if some given options are never used", "Simulation",
                              params_.allow_unused, &params_.allow_unused, nullptr));
@@ -163,6 +168,8 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   }
   PetscCall(MarkerSeedingFromOptions(comm, {length[0], length[1], length[2]}, markers_enabled_,
                                      seeding_));
+  PetscCheck(!params_.output_fluid || have_grid_, comm, PETSC_ERR_ARG_INCOMP,
+             "-output_fluid needs a fluid; -fluid_model none has none");
   PetscCheck(!markers_enabled_ || have_grid_, comm, PETSC_ERR_ARG_INCOMP,
              "-markers needs a fluid to move in; -fluid_model none has none");
   if (markers_enabled_)
@@ -183,6 +190,7 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscCall(PetscViewerDestroy(&viewer));
   rods_series_ = TimeSeriesIndex(params_.output_dir + "/rods.pvd");
   markers_series_ = TimeSeriesIndex(params_.output_dir + "/markers.pvd");
+  fluid_series_ = TimeSeriesIndex(params_.output_dir + "/fluid.pvd");
   if (!params_.restart.empty()) {
     PetscInt step;
     PetscReal t;
@@ -385,6 +393,17 @@ PetscErrorCode Simulation::WriteOutput(PetscInt step, PetscReal t, Vec Y) {
   if (rank_ == 0) {
     PetscCall(WriteRodFiles(step, t));
     PetscCall(WriteDiagnostics(step, t));
+  }
+  if (params_.output_fluid) {
+    // The fluid of the last right-hand side (at rest before the first step).
+    std::string name;
+    PetscCall(WriteFluidFields(grid_, coupling_.FluidVelocity(), fluid_->Pressure(),
+                               params_.output_dir, "fluid_" + std::to_string(step), &name));
+    if (rank_ == 0) {
+      fluid_series_.Add(t, name);
+      PetscCheck(fluid_series_.Write(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+                 "cannot write %s/fluid.pvd", params_.output_dir.c_str());
+    }
   }
   PetscCall(PetscLogStagePop());
   PetscFunctionReturn(0);

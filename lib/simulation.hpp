@@ -32,7 +32,8 @@ struct SimulationParams {
   PetscReal output_interval = 1e-3; // simulated s between outputs
   PetscReal max_strain = 0.05;
   PetscReal checkpoint_interval = 0; // simulated s between checkpoints; 0: none
-  std::string restart;               // checkpoint file to continue from
+  PetscBool output_fluid = PETSC_FALSE;
+  std::string restart; // checkpoint file to continue from
   PetscBool allow_unused = PETSC_FALSE;
 };
 
@@ -83,7 +84,7 @@ private:
   LocalDragProblem drag_problem_;
   TS ts_ = nullptr;
   Vec Y_ = nullptr;
-  TimeSeriesIndex rods_series_{""}, markers_series_{""};
+  TimeSeriesIndex rods_series_{""}, markers_series_{""}, fluid_series_{""};
   // Tracer markers (markers.hpp): positions, seeding times, and the next seeding to do.
   PetscBool markers_enabled_ = PETSC_FALSE;
   MarkerSeeding seeding_;

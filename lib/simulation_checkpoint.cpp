@@ -230,7 +230,7 @@ PetscErrorCode Simulation::RestoreOutputIndex(PetscInt step, PetscReal t) {
   PetscFunctionBeginUser;
   if (rank_ == 0) {
     bool ok = true;
-    for (TimeSeriesIndex *series : {&rods_series_, &markers_series_}) {
+    for (TimeSeriesIndex *series : {&rods_series_, &markers_series_, &fluid_series_}) {
       series->Read();
       series->Truncate(t);
       ok = ok && series->Write();

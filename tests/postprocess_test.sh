@@ -8,7 +8,8 @@ out=$2
 cd "$(dirname "$0")/.."
 rm -rf "$out"
 "$flagella" -options_file options/quick_pair_ll_ccw_ccw.opts -ts_max_time 2e-3 -output_interval 5e-4 \
-  -markers -markers_planes 3,6 -markers_per_side 8 -output_dir "$out" > /dev/null
+  -markers -markers_planes 3,6 -markers_per_side 8 -output_fluid -output_dir "$out" > /dev/null
+[ -s "$out/fluid.pvd" ] && [ -s "$out/markers.pvd" ] || { echo "postprocess_test: no fluid.pvd or markers.pvd" >&2; exit 1; }
 /usr/bin/python3 postprocess/plot_rods.py "$out"
 /usr/bin/python3 postprocess/plot_diagnostics.py "$out"
 /usr/bin/python3 postprocess/render_snapshots.py "$out"

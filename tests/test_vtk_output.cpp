@@ -87,3 +87,25 @@ TEST(VtkOutput, SeriesIndexKeepsTimes) {
 }
 
 } // namespace
+
+namespace {
+
+TEST(VtkOutput, MarkersReadBackAsPoints) {
+  const std::string dir = TempDir(), path = dir + "/markers_0.vtp";
+  std::vector<Eigen::Vector3d> X = {{1, 2, 3}, {4, 5, 6}, {7, 8, 9}};
+  ASSERT_TRUE(WriteMarkerPolyData(path, X, {0.0, 0.0, 0.2}));
+  vtkNew<vtkXMLPolyDataReader> reader;
+  reader->SetFileName(path.c_str());
+  reader->Update();
+  vtkPolyData *poly = reader->GetOutput();
+  ASSERT_EQ(poly->GetNumberOfPoints(), 3);
+  EXPECT_EQ(poly->GetNumberOfVerts(), 3);
+  double x[3];
+  poly->GetPoint(1, x);
+  EXPECT_DOUBLE_EQ(x[0], 4.0);
+  ASSERT_NE(poly->GetPointData()->GetArray("seed_time"), nullptr);
+  EXPECT_DOUBLE_EQ(poly->GetPointData()->GetArray("seed_time")->GetComponent(2, 0), 0.2);
+  std::filesystem::remove_all(dir);
+}
+
+} // namespace
