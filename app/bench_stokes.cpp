@@ -56,18 +56,9 @@ PetscErrorCode SetPrefixedOptions(const char *prefix, const std::string &options
 }
 
 PetscErrorCode RandomMeanFree(const Grid &g, PetscRandom rnd, Vec f) {
-  Vec comp;
-  PetscScalar sum;
   PetscFunctionBeginUser;
   PetscCall(VecSetRandom(f, rnd));
-  PetscCall(DMGetGlobalVector(g.cell, &comp));
-  for (PetscInt c = 0; c < 3; ++c) {
-    PetscCall(VecStrideGather(f, c, comp, INSERT_VALUES));
-    PetscCall(VecSum(comp, &sum));
-    PetscCall(VecShift(comp, -sum / g.total_cells()));
-    PetscCall(VecStrideScatter(comp, c, f, INSERT_VALUES));
-  }
-  PetscCall(DMRestoreGlobalVector(g.cell, &comp));
+  PetscCall(RemoveComponentMeans(g, f));
   PetscFunctionReturn(0);
 }
 

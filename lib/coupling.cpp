@@ -56,23 +56,9 @@ private:
 const char *const MotorReactionTypes[] = {"absorb", "spread", "MotorReaction", "MOTOR_REACTION_",
                                           nullptr};
 
-// Subtracts the mean of each component of the dof-3 field v.
-PetscErrorCode RemoveMean(const Grid &grid, Vec v) {
-  PetscScalar sum[3], *a;
-  PetscInt n;
-  PetscFunctionBeginUser;
-  PetscCall(VecStrideSumAll(v, sum));
-  PetscCall(VecGetLocalSize(v, &n));
-  PetscCall(VecGetArray(v, &a));
-  const PetscReal cells = (PetscReal)grid.total_cells();
-  for (PetscInt i = 0; i < n; ++i) a[i] -= sum[i % 3] / cells;
-  PetscCall(VecRestoreArray(v, &a));
-  PetscFunctionReturn(0);
-}
-
 // -log_view stages of one coupling evaluation.
 struct Stages {
-  PetscLogStage loads, spread, fluid, interpolate;
+  PetscLogStage loads = -1, spread = -1, fluid = -1, interpolate = -1;
 };
 
 PetscErrorCode GetStages(Stages &stages) {
@@ -208,7 +194,7 @@ PetscErrorCode IBCoupling::Evaluate(double t, PetscReal dt, std::vector<RodNodes
       n_.push_back(loads_[r].n[k]);
     }
   PetscCall(transfer_.Spread(X_, f_, n_, fb_));
-  PetscCall(RemoveMean(*grid_, fb_));
+  PetscCall(RemoveComponentMeans(*grid_, fb_));
   PetscCall(PetscLogStagePop());
   PetscCall(PetscLogStagePush(stages.fluid));
   PetscCall(fluid_->Velocity(fb_, dt, u_));

@@ -52,14 +52,6 @@ PetscErrorCode CreateBoxDA(const Grid &grid, PetscInt dof, DM *da) {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode GetGhosted(DM dm, Vec global, Vec *local) {
-  PetscFunctionBeginUser;
-  PetscCall(DMGetLocalVector(dm, local));
-  PetscCall(DMGlobalToLocalBegin(dm, global, INSERT_VALUES, *local));
-  PetscCall(DMGlobalToLocalEnd(dm, global, INSERT_VALUES, *local));
-  PetscFunctionReturn(0);
-}
-
 // U, W and p on the owned cells of `fields` (a global Vec of `box7`); u and w = C_fe u are
 // ghosted through `box3`, which has the layout of grid.vec.
 PetscErrorCode CellCentredFields(const Grid &grid, DM box3, DM box7, Vec u, Vec p, Vec fields) {
@@ -70,8 +62,8 @@ PetscErrorCode CellCentredFields(const Grid &grid, DM box3, DM box7, Vec u, Vec 
   PetscFunctionBeginUser;
   PetscCall(DMGetGlobalVector(grid.vec, &w));
   PetscCall(ApplyCurlFaceToEdge(grid, u, w));
-  PetscCall(GetGhosted(box3, u, &ul));
-  PetscCall(GetGhosted(box3, w, &wl));
+  PetscCall(GridGetGhosted(box3, u, &ul));
+  PetscCall(GridGetGhosted(box3, w, &wl));
   PetscCall(DMDAVecGetArrayDOFRead(box3, ul, &ua));
   PetscCall(DMDAVecGetArrayDOFRead(box3, wl, &wa));
   if (p) PetscCall(DMDAVecGetArrayRead(grid.cell, p, &pa));
@@ -254,7 +246,7 @@ PetscErrorCode WriteFluidFields(const Grid &grid, Vec u, Vec p, const std::strin
   PetscCall(DMDACreateCompatibleDMDA(box3, kFields, &box7));
   PetscCall(DMGetGlobalVector(box7, &fields));
   PetscCall(CellCentredFields(grid, box3, box7, u, p, fields));
-  PetscCall(GetGhosted(box7, fields, &fields_local));
+  PetscCall(GridGetGhosted(box7, fields, &fields_local));
   vtkNew<vtkImageData> image;
   PetscCall(FillPiece(grid, box7, fields_local, p != nullptr, image));
   PetscCall(DMRestoreLocalVector(box7, &fields_local));

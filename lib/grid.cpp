@@ -17,8 +17,9 @@ template <class Body> void ForOwned(const Grid &grid, Body body) {
       for (PetscInt i = grid.start[0]; i < grid.start[0] + grid.size[0]; ++i) body(i, j, k);
 }
 
-// Ghost-updates a global Vec of `dm` into a fresh local Vec.
-PetscErrorCode GetGhosted(DM dm, Vec global, Vec *local) {
+} // namespace
+
+PetscErrorCode GridGetGhosted(DM dm, Vec global, Vec *local) {
   PetscFunctionBeginUser;
   PetscCall(DMGetLocalVector(dm, local));
   PetscCall(DMGlobalToLocalBegin(dm, global, INSERT_VALUES, *local));
@@ -26,7 +27,18 @@ PetscErrorCode GetGhosted(DM dm, Vec global, Vec *local) {
   PetscFunctionReturn(0);
 }
 
-} // namespace
+PetscErrorCode RemoveComponentMeans(const Grid &grid, Vec v) {
+  PetscScalar sum[3], *a;
+  PetscInt n;
+  PetscFunctionBeginUser;
+  PetscCall(VecStrideSumAll(v, sum));
+  PetscCall(VecGetLocalSize(v, &n));
+  PetscCall(VecGetArray(v, &a));
+  const PetscReal cells = (PetscReal)grid.total_cells();
+  for (PetscInt i = 0; i < n; ++i) a[i] -= sum[i % 3] / cells;
+  PetscCall(VecRestoreArray(v, &a));
+  PetscFunctionReturn(0);
+}
 
 PetscErrorCode GridCreate(MPI_Comm comm, std::array<PetscInt, 3> n, std::array<PetscReal, 3> length,
                           Grid &grid) {
@@ -109,7 +121,7 @@ PetscErrorCode ApplyGradient(const Grid &grid, Vec p, Vec gp) {
   const PetscReal ih = 1 / grid.h;
 
   PetscFunctionBeginUser;
-  PetscCall(GetGhosted(grid.cell, p, &pl));
+  PetscCall(GridGetGhosted(grid.cell, p, &pl));
   PetscCall(DMDAVecGetArrayRead(grid.cell, pl, &a));
   PetscCall(DMDAVecGetArrayDOF(grid.vec, gp, &g));
   ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {
@@ -129,7 +141,7 @@ PetscErrorCode ApplyDivergence(const Grid &grid, Vec u, Vec du) {
   const PetscReal ih = 1 / grid.h;
 
   PetscFunctionBeginUser;
-  PetscCall(GetGhosted(grid.vec, u, &ul));
+  PetscCall(GridGetGhosted(grid.vec, u, &ul));
   PetscCall(DMDAVecGetArrayDOFRead(grid.vec, ul, &a));
   PetscCall(DMDAVecGetArray(grid.cell, du, &out));
   ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {
@@ -151,7 +163,7 @@ PetscErrorCode ApplyLaplacian(const Grid &grid, Vec p, Vec lp) {
   const PetscReal ih2 = 1 / (grid.h * grid.h);
 
   PetscFunctionBeginUser;
-  PetscCall(GetGhosted(grid.cell, p, &pl));
+  PetscCall(GridGetGhosted(grid.cell, p, &pl));
   PetscCall(DMDAVecGetArrayRead(grid.cell, pl, &a));
   PetscCall(DMDAVecGetArray(grid.cell, lp, &out));
   ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {
@@ -172,7 +184,7 @@ PetscErrorCode ApplyVectorLaplacian(const Grid &grid, Vec u, Vec lu) {
   const PetscReal ih2 = 1 / (grid.h * grid.h);
 
   PetscFunctionBeginUser;
-  PetscCall(GetGhosted(grid.vec, u, &ul));
+  PetscCall(GridGetGhosted(grid.vec, u, &ul));
   PetscCall(DMDAVecGetArrayDOFRead(grid.vec, ul, &a));
   PetscCall(DMDAVecGetArrayDOF(grid.vec, lu, &out));
   ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {
@@ -199,7 +211,7 @@ PetscErrorCode ApplyCurl(const Grid &grid, Vec in, Vec outv, int s) {
   const PetscReal ih = 1 / grid.h;
 
   PetscFunctionBeginUser;
-  PetscCall(GetGhosted(grid.vec, in, &il));
+  PetscCall(GridGetGhosted(grid.vec, in, &il));
   PetscCall(DMDAVecGetArrayDOFRead(grid.vec, il, &a));
   PetscCall(DMDAVecGetArrayDOF(grid.vec, outv, &out));
   ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {

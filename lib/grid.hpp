@@ -60,6 +60,12 @@ PetscErrorCode ApplyVectorLaplacian(const Grid &grid, Vec u, Vec lu); // compone
 PetscErrorCode ApplyCurlFaceToEdge(const Grid &grid, Vec u, Vec w);   // C_fe
 PetscErrorCode ApplyCurlEdgeToFace(const Grid &grid, Vec n, Vec c);   // C_ef
 
+// Ghost-updates the global Vec `global` of `dm` into a local Vec taken with DMGetLocalVector
+// (give it back with DMRestoreLocalVector).
+PetscErrorCode GridGetGhosted(DM dm, Vec global, Vec *local);
+// Subtracts from each component of the dof-3 field v (on grid.vec) its mean over the grid.
+PetscErrorCode RemoveComponentMeans(const Grid &grid, Vec v);
+
 // Physical coordinates of grid object (i,j,k): for a cell, component c of a face, or
 // component c of an edge.
 enum class Staggering { Cell, Face, Edge };

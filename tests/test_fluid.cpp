@@ -132,21 +132,6 @@ template <class F> PetscErrorCode FillCells(const Grid &g, Vec v, F value) {
 }
 
 // Removes the mean of each component of a face field.
-PetscErrorCode RemoveMeans(const Grid &g, Vec f) {
-  Vec comp;
-  PetscScalar sum;
-  PetscFunctionBeginUser;
-  PetscCall(DMGetGlobalVector(g.cell, &comp));
-  for (PetscInt c = 0; c < 3; ++c) {
-    PetscCall(VecStrideGather(f, c, comp, INSERT_VALUES));
-    PetscCall(VecSum(comp, &sum));
-    PetscCall(VecShift(comp, -sum / g.total_cells()));
-    PetscCall(VecStrideScatter(comp, c, f, INSERT_VALUES));
-  }
-  PetscCall(DMRestoreGlobalVector(g.cell, &comp));
-  PetscFunctionReturn(0);
-}
-
 // Layout-independent pseudo-random number in [-1, 1) from a global index (splitmix64).
 PetscReal HashUniform(std::uint64_t key) {
   std::uint64_t z = key + 0x9e3779b97f4a7c15ULL;
@@ -160,7 +145,7 @@ PetscErrorCode FillRandomForce(const Grid &g, Vec f) {
   PetscCall(FillFaces(g, f, [&](int c, PetscInt i, PetscInt j, PetscInt k, auto) {
     return HashUniform(static_cast<std::uint64_t>(((k * g.n[1] + j) * g.n[0] + i) * 3 + c));
   }));
-  PetscCall(RemoveMeans(g, f));
+  PetscCall(RemoveComponentMeans(g, f));
   PetscFunctionReturn(0);
 }
 
@@ -188,7 +173,7 @@ PetscErrorCode ManufacturedStokes(PetscInt n, FluidSolverType type, StokesResult
   PetscCall(FillFaces(g, f, [&](int c, PetscInt, PetscInt, PetscInt, const auto &x) {
     return -params.mu * ExactLaplacianU(c, x) + ExactGradP(c, x);
   }));
-  PetscCall(RemoveMeans(g, f));
+  PetscCall(RemoveComponentMeans(g, f));
   PetscCall(FillFaces(
       g, ue, [](int c, PetscInt, PetscInt, PetscInt, const auto &x) { return ExactU(c, x); }));
   PetscCall(FillCells(g, pe, [](const auto &x) { return ExactP(x); }));
