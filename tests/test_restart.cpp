@@ -12,10 +12,12 @@ using namespace flagella;
 
 namespace {
 
-const std::string kScene = "-grid_n 16 -domain_length 4 -rods 2 -rod_length 1.5 "
-                           "-rod0_motor_position 1.5,2,1 -rod1_motor_position 2.5,2,1 "
-                           "-rod1_motor_frequency 102 -fluid_solver fft -ts_type euler "
-                           "-ts_dt 5e-7 -ts_exact_final_time stepover -output_interval 2e-5";
+const std::string kScene =
+    "-grid_n 16 -domain_length 4 -rods 2 -rod_length 1.5 "
+    "-rod0_motor_position 1.5,2,1 -rod1_motor_position 2.5,2,1 "
+    "-rod1_motor_frequency 102 -fluid_solver fft -ts_type euler "
+    "-ts_dt 5e-7 -ts_exact_final_time stepover -output_interval 2e-5 "
+    "-markers -markers_planes 1.5,2.5 -markers_per_side 4 -markers_times 4e-5";
 
 // Removes a directory on rank 0 once every rank is done with it.
 void RemoveDir(const std::string &dir) {
@@ -75,6 +77,8 @@ TEST_P(Restart, ContinuesExactly) {
   EXPECT_EQ(Slurp(whole + "/rods.csv"), Slurp(split + "/rods.csv"));
   EXPECT_EQ(Slurp(whole + "/pairs.csv"), Slurp(split + "/pairs.csv"));
   EXPECT_EQ(Slurp(whole + "/rods.pvd"), Slurp(split + "/rods.pvd"));
+  EXPECT_EQ(Slurp(whole + "/markers.pvd"), Slurp(split + "/markers.pvd"));
+  EXPECT_EQ(Slurp(whole + "/markers_240.vtp"), Slurp(split + "/markers_240.vtp"));
   EXPECT_GT(Slurp(whole + "/pairs.csv").size(), 100u);
   RemoveDir(whole), RemoveDir(split);
 }
