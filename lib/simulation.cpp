@@ -37,11 +37,28 @@ bool MakeDirectories(const std::string &path) {
 } // namespace
 
 PetscErrorCode Simulation::Setup(MPI_Comm comm) {
-  PetscEnum model = (PetscEnum)params_.model;
-  char dir[PETSC_MAX_PATH_LEN], restart[PETSC_MAX_PATH_LEN] = "";
   PetscFunctionBeginUser;
   comm_ = comm;
   PetscCallMPI(MPI_Comm_rank(comm, &rank_));
+  PetscCall(ReadOptions());
+  PetscCall(SetupRods());
+  PetscCall(SetupTimeStepper());
+  PetscCall(SetupFluid());
+  PetscCall(SetupMarkers());
+  PetscCall(PetscOptionsHasHelp(nullptr, &help_only_));
+  if (help_only_) PetscFunctionReturn(0); // -help lists the options; nothing is written
+  PetscCall(CheckUnusedOptions());
+  if (!params_.restart.empty()) PetscCall(ReadCheckpoint(params_.restart));
+  PetscCall(OpenOutput());
+  PetscFunctionReturn(0);
+}
+
+// The driver's own options.
+PetscErrorCode Simulation::ReadOptions() {
+  PetscEnum model = (PetscEnum)params_.model;
+  char dir[PETSC_MAX_PATH_LEN], restart[PETSC_MAX_PATH_LEN] = "";
+  MPI_Comm comm = comm_;
+  PetscFunctionBeginUser;
   PetscCall(PetscStrncpy(dir, params_.output_dir.c_str(), sizeof(dir)));
   PetscOptionsBegin(comm, nullptr, "flagella: flexible bacterial flagella in a viscous fluid",
                     "Simulation");
@@ -84,9 +101,16 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscCheck(params_.max_strain > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-max_strain must be positive, got %g", (double)params_.max_strain);
 
+  PetscFunctionReturn(0);
+}
+
+// Grid (unless there is no fluid), fluid parameters, rods and their initial state.
+PetscErrorCode Simulation::SetupRods() {
+  MPI_Comm comm = comm_;
+  PetscFunctionBeginUser;
   // The grid options are read in every model: the spacing sets the default rod spacing h/2.
   std::array<PetscInt, 3> n;
-  std::array<PetscReal, 3> length;
+  std::array<PetscReal, 3> &length = box_length_;
   PetscCall(GridSizeFromOptions(comm, nullptr, n, length));
   if (params_.model != FLUID_MODEL_NONE) {
     PetscCall(GridCreate(comm, n, length, grid_));
@@ -115,6 +139,13 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscCall(RodStateSetInitial(rods_, 0, Y_));
   PetscCall(VecDuplicate(Y_, &Y_prev_));
 
+  PetscFunctionReturn(0);
+}
+
+// The TS on the Lagrangian state, with the defaults of the paper's scheme.
+PetscErrorCode Simulation::SetupTimeStepper() {
+  MPI_Comm comm = comm_;
+  PetscFunctionBeginUser;
   PetscCall(TSCreate(PETSC_COMM_SELF, &ts_));
   if (params_.model == FLUID_MODEL_NONE) {
     // The coloring Jacobian of the drag model, for implicit TS types; the right-hand side,
@@ -142,6 +173,15 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscCheck(dt > 0 && std::isfinite(dt), comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-ts_dt must be positive (s), got %g", (double)dt);
 
+  PetscFunctionReturn(0);
+}
+
+// The fluid model and its coupling to the rods.
+PetscErrorCode Simulation::SetupFluid() {
+  MPI_Comm comm = comm_;
+  PetscFunctionBeginUser;
+  PetscReal dt;
+  PetscCall(TSGetTimeStep(ts_, &dt));
   if (params_.model != FLUID_MODEL_NONE) {
     if (params_.model == FLUID_MODEL_STOKES) {
       PetscCall(StokesModelCreate(grid_, fluid_params_, fluid_));
@@ -166,19 +206,30 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
     PetscCall(CouplingParamsFromOptions(comm, coupling_params_));
     PetscCall(coupling_.Setup(grid_, rods_, coupling_params_, fluid_.get()));
   }
-  PetscCall(MarkerSeedingFromOptions(comm, {length[0], length[1], length[2]}, markers_enabled_,
-                                     seeding_));
+  PetscFunctionReturn(0);
+}
+
+// Tracer markers and their first seeding.
+PetscErrorCode Simulation::SetupMarkers() {
+  MPI_Comm comm = comm_;
+  PetscFunctionBeginUser;
+  PetscCall(MarkerSeedingFromOptions(comm, {box_length_[0], box_length_[1], box_length_[2]},
+                                     markers_enabled_, seeding_));
   PetscCheck(!params_.output_fluid || have_grid_, comm, PETSC_ERR_ARG_INCOMP,
              "-output_fluid needs a fluid; -fluid_model none has none");
   PetscCheck(!markers_enabled_ || have_grid_, comm, PETSC_ERR_ARG_INCOMP,
              "-markers needs a fluid to move in; -fluid_model none has none");
   if (markers_enabled_)
-    SeedMarkers(seeding_, {length[0], length[1], length[2]}, 0, markers_X_, markers_seed_time_);
-  PetscCall(PetscOptionsHasHelp(nullptr, &help_only_));
-  if (help_only_) PetscFunctionReturn(0); // -help lists the options; nothing is written
-  PetscCall(CheckUnusedOptions());
-  if (!params_.restart.empty()) PetscCall(ReadCheckpoint(params_.restart));
+    SeedMarkers(seeding_, {box_length_[0], box_length_[1], box_length_[2]}, 0, markers_X_,
+                markers_seed_time_);
+  PetscFunctionReturn(0);
+}
 
+// The output directory, the resolved options, and the series and CSV files (continued on a
+// restart).
+PetscErrorCode Simulation::OpenOutput() {
+  MPI_Comm comm = comm_;
+  PetscFunctionBeginUser;
   int made = rank_ == 0 ? (MakeDirectories(params_.output_dir) ? 0 : errno) : 0;
   PetscCallMPI(MPI_Bcast(&made, 1, MPI_INT, 0, comm));
   PetscCheck(made == 0, comm, PETSC_ERR_FILE_OPEN,

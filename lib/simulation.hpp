@@ -58,6 +58,12 @@ private:
   static PetscErrorCode RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void *ctx);
   static PetscErrorCode PostStep(TS ts);
   static PetscErrorCode Monitor(TS ts, PetscInt step, PetscReal t, Vec Y, void *ctx);
+  PetscErrorCode ReadOptions();
+  PetscErrorCode SetupRods();
+  PetscErrorCode SetupTimeStepper();
+  PetscErrorCode SetupFluid();
+  PetscErrorCode SetupMarkers();
+  PetscErrorCode OpenOutput();
   PetscErrorCode CheckUnusedOptions();
   PetscErrorCode WriteOutput(PetscInt step, PetscReal t, Vec Y);
   PetscErrorCode WriteRodFiles(PetscInt step, PetscReal t);
@@ -73,6 +79,7 @@ private:
   MPI_Comm comm_ = MPI_COMM_NULL;
   PetscMPIInt rank_ = 0;
   SimulationParams params_;
+  std::array<PetscReal, 3> box_length_{}; // from -domain_length, also without a grid
   Grid grid_;
   bool have_grid_ = false;
   FluidParams fluid_params_;
