@@ -1,0 +1,60 @@
+#!/usr/bin/python3
+"""Finds the largest stable time step of a scene by bisection on -ts_dt.
+
+A trial runs flagella for a fixed simulated time; it is unstable when the run stops itself
+(exit status 2: a non-finite state or a strain above -max_strain). The search brackets the
+limit between a stable and an unstable dt and halves the bracket in log space.
+
+    /usr/bin/python3 postprocess/stability_limit.py [--flagella build/app/flagella]
+        [--time 1e-2] [--lo 1e-7] [--hi 1e-4] [--rtol 0.05] -- FLAGELLA OPTIONS...
+
+e.g. `... -- -options_file options/quick_single_ccw.opts -ts_type rk -ts_rk_type 4`.
+Prints every trial and the bracket [stable, unstable] it ends with.
+"""
+import argparse
+import math
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def trial(flagella, options, dt, t_end):
+    with tempfile.TemporaryDirectory() as out:
+        start = time.time()
+        run = subprocess.run([flagella, *options, "-ts_dt", repr(dt), "-ts_max_time", repr(t_end),
+                              "-output_interval", repr(t_end), "-output_dir", out],
+                             capture_output=True, text=True)
+        wall = time.time() - start
+    if run.returncode not in (0, 2):
+        sys.exit(f"stability_limit: flagella failed (exit {run.returncode}):\n{run.stderr[-2000:]}")
+    return run.returncode == 0, wall
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--flagella", default="build/app/flagella")
+    parser.add_argument("--time", type=float, default=1e-2, help="simulated time of a trial (s)")
+    parser.add_argument("--lo", type=float, default=1e-7, help="a dt believed stable (s)")
+    parser.add_argument("--hi", type=float, default=1e-4, help="a dt believed unstable (s)")
+    parser.add_argument("--rtol", type=float, default=0.05, help="relative width of the final bracket")
+    parser.add_argument("options", nargs=argparse.REMAINDER)
+    args = parser.parse_args()
+    options = [o for o in args.options if o != "--"]
+    lo, hi = args.lo, args.hi
+    for dt, expect in ((lo, True), (hi, False)):
+        stable, wall = trial(args.flagella, options, dt, args.time)
+        print(f"dt {dt:.4e}  {'stable' if stable else 'unstable'}  ({wall:.1f} s wall)", flush=True)
+        if stable != expect:
+            sys.exit(f"stability_limit: dt {dt:g} is {'stable' if stable else 'unstable'}; "
+                     f"widen --lo/--hi")
+    while hi / lo > 1 + args.rtol:
+        dt = math.sqrt(lo * hi)
+        stable, wall = trial(args.flagella, options, dt, args.time)
+        print(f"dt {dt:.4e}  {'stable' if stable else 'unstable'}  ({wall:.1f} s wall)", flush=True)
+        lo, hi = (dt, hi) if stable else (lo, dt)
+    print(f"largest stable dt in [{lo:.4e}, {hi:.4e}) s over {args.time:g} s of simulated time")
+
+
+if __name__ == "__main__":
+    main()
