@@ -4,3 +4,7 @@ target_link_libraries(flagella PRIVATE flagella_core)
 # Timing of the Stokes solvers (not a test).
 add_executable(bench_stokes bench_stokes.cpp)
 target_link_libraries(bench_stokes PRIVATE flagella_core)
+
+# Timing of whole IB steps of a scene, per stage (not a test).
+add_executable(bench_ib_step bench_ib_step.cpp)
+target_link_libraries(bench_ib_step PRIVATE flagella_core)

@@ -193,8 +193,7 @@ PetscErrorCode IBCoupling::Evaluate(double t, PetscReal dt, std::vector<RodNodes
       f_.push_back(loads_[r].f[k]);
       n_.push_back(loads_[r].n[k]);
     }
-  PetscCall(transfer_.Spread(X_, f_, n_, fb_));
-  PetscCall(RemoveComponentMeans(*grid_, fb_));
+  PetscCall(transfer_.SpreadMeanFree(X_, f_, n_, fb_));
   PetscCall(PetscLogStagePop());
   PetscCall(PetscLogStagePush(stages.fluid));
   PetscCall(fluid_->Velocity(fb_, dt, u_));

@@ -7,6 +7,7 @@
 // -L u_a = (f_a - (G p)_a) / mu with zero-mean gauges, by the scalar solvers of fluid.hpp.
 #include "fluid.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace flagella {
@@ -89,17 +90,28 @@ PetscErrorCode StokesSolver::ResetInitialGuess() {
 }
 
 PetscErrorCode StokesSolver::Solve(Vec f, Vec u, Vec p) {
-  PetscReal fmax;
-  PetscScalar sum;
+  const PetscScalar *a;
+  PetscInt n;
 
   PetscFunctionBeginUser;
   // The periodic Stokes problem has a solution only for mean(f) = 0. The mean of an f whose mean
   // was removed is round-off of order eps max|f|; 1e-10 leaves room for the sums of large grids.
-  PetscCall(VecNorm(f, NORM_INFINITY, &fmax));
+  // One pass over f gives max|f| and the three component sums.
+  std::array<PetscReal, 3> sum{};
+  PetscReal fmax = 0;
+  PetscCall(VecGetLocalSize(f, &n));
+  PetscCall(VecGetArrayRead(f, &a));
+  for (PetscInt i = 0; i < n; i += 3)
+    for (PetscInt c = 0; c < 3; ++c) {
+      const PetscReal v = PetscRealPart(a[i + c]);
+      sum[c] += v;
+      fmax = std::max(fmax, std::abs(v));
+    }
+  PetscCall(VecRestoreArrayRead(f, &a));
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, sum.data(), 3, MPIU_REAL, MPI_SUM, grid_->comm));
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &fmax, 1, MPIU_REAL, MPI_MAX, grid_->comm));
   for (PetscInt c = 0; c < 3; ++c) {
-    PetscCall(VecStrideGather(f, c, rhs_, INSERT_VALUES));
-    PetscCall(VecSum(rhs_, &sum));
-    const PetscReal mean = PetscRealPart(sum) / grid_->total_cells();
+    const PetscReal mean = sum[c] / grid_->total_cells();
     PetscCheck(std::abs(mean) <= 1e-10 * fmax, grid_->comm, PETSC_ERR_ARG_WRONG,
                "Stokes: the force density must have zero mean on the periodic box, got "
                "mean(f_%c) = %g with max|f| = %g",
