@@ -31,12 +31,12 @@ namespace {
 struct Config {
   const char *name;
   const char *solver; // -fluid_solver
-  const char *pc;     // -pressure_/-velocity_pc_type, or null for the default (PCMG)
+  const char *pc;     // -pressure_/-velocity_pc_type, or null (FFT)
 };
 
 const Config configs[] = {
     {"fft", "fft", nullptr},
-    {"cg+mg", "krylov", nullptr},
+    {"cg+mg", "krylov", "mg"},
     {"cg+pfmg", "krylov", "pfmg"},
 };
 

@@ -26,8 +26,8 @@ struct Config {
 
 const Config configs[] = {
     {"fft", FLUID_SOLVER_FFT, ""},
-    {"cg+mg", FLUID_SOLVER_KRYLOV, ""},
-    {"cg+mg-galerkin", FLUID_SOLVER_KRYLOV, "pc_mg_galerkin"},
+    {"cg+mg", FLUID_SOLVER_KRYLOV, "pc_type mg"},
+    {"cg+mg-galerkin", FLUID_SOLVER_KRYLOV, "pc_type mg pc_mg_galerkin"},
     {"cg+boomeramg", FLUID_SOLVER_KRYLOV, "pc_type hypre pc_hypre_type boomeramg"},
     {"cg+pfmg", FLUID_SOLVER_KRYLOV, "pc_type pfmg"},
     {"cg+gamg", FLUID_SOLVER_KRYLOV, "pc_type gamg"},

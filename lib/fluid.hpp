@@ -65,7 +65,7 @@ PetscErrorCode FluidLinearSolversCreate(const Grid &grid, FluidSolverType type,
 PetscErrorCode FluidLinearSolversDestroy(FluidLinearSolvers &solvers);
 
 // KSP on a DMDA with the layout of grid.cell; options under `prefix`. Defaults: CG, rtol 1e-8,
-// geometric multigrid (levels down to a coarsest grid of >= 4 cells) with an SVD coarse solve.
+// hypre PFMG (geometric multigrid -pc_type mg: levels down to >= 4 cells, SVD coarse solve).
 PetscErrorCode KrylovPoissonSolverCreate(const Grid &grid, const char *prefix, PetscReal sigma,
                                          std::unique_ptr<PeriodicPoissonSolver> &solver);
 PetscErrorCode FftTransformCreate(const Grid &grid, FftTransform *&fft);

@@ -271,7 +271,8 @@ TEST(StokesConvergence, Fft) {
 }
 
 TEST(StokesConvergence, KrylovGeometricMultigrid) {
-  ScopedOptions opts("-pressure_ksp_rtol 1e-10 -velocity_ksp_rtol 1e-10");
+  ScopedOptions opts("-pressure_ksp_rtol 1e-10 -velocity_ksp_rtol 1e-10 -pressure_pc_type mg "
+                     "-velocity_pc_type mg");
   ExpectSecondOrderStokes(FLUID_SOLVER_KRYLOV);
 }
 
@@ -343,10 +344,12 @@ TEST(StokesAgreement, FftAndEveryPreconditioner) {
 
   const std::string tight = "-pressure_ksp_rtol 1e-11 -velocity_ksp_rtol 1e-11 ";
   const std::vector<std::pair<std::string, std::string>> configs = {
-      {"mg (defaults)", ""},
+      {"default (pfmg)", ""},
+      {"mg (default levels)", "-pressure_pc_type mg -velocity_pc_type mg"},
       {"mg 3 levels", "-pressure_pc_type mg -pressure_pc_mg_levels 3 -velocity_pc_type mg "
                       "-velocity_pc_mg_levels 3"},
-      {"mg galerkin", "-pressure_pc_mg_galerkin -velocity_pc_mg_galerkin"},
+      {"mg galerkin", "-pressure_pc_type mg -pressure_pc_mg_galerkin -velocity_pc_type mg "
+                      "-velocity_pc_mg_galerkin"},
       {"boomeramg", "-pressure_pc_type hypre -pressure_pc_hypre_type boomeramg "
                     "-velocity_pc_type hypre -velocity_pc_hypre_type boomeramg"},
       {"pfmg", "-pressure_pc_type pfmg -velocity_pc_type pfmg"},
