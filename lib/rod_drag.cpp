@@ -124,7 +124,7 @@ PetscErrorCode LocalDragPostStep(TS ts) {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode LocalDragSetUpTS(TS ts, LocalDragProblem &problem) {
+PetscErrorCode LocalDragSetRHSJacobian(TS ts, LocalDragProblem &problem) {
   MPI_Comm comm = PetscObjectComm((PetscObject)ts);
   ISColoring iscoloring;
   MatColoring mc;
@@ -143,11 +143,16 @@ PetscErrorCode LocalDragSetUpTS(TS ts, LocalDragProblem &problem) {
   PetscCall(MatFDColoringSetFromOptions(problem.fdc));
   PetscCall(MatFDColoringSetUp(problem.J, iscoloring, problem.fdc));
   PetscCall(ISColoringDestroy(&iscoloring));
+  PetscCall(TSSetRHSJacobian(ts, problem.J, problem.J, RHSJacobian, &problem));
+  PetscFunctionReturn(0);
+}
 
+PetscErrorCode LocalDragSetUpTS(TS ts, LocalDragProblem &problem) {
+  PetscFunctionBeginUser;
+  PetscCall(LocalDragSetRHSJacobian(ts, problem));
   PetscCall(TSSetApplicationContext(ts, &problem));
   PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
   PetscCall(TSSetRHSFunction(ts, nullptr, RHSFunction, &problem));
-  PetscCall(TSSetRHSJacobian(ts, problem.J, problem.J, RHSJacobian, &problem));
   PetscCall(TSSetPostStep(ts, LocalDragPostStep));
   PetscFunctionReturn(0);
 }

@@ -39,10 +39,11 @@ struct LocalDragProblem {
   MatFDColoring fdc = nullptr; // its finite-difference coloring
 };
 
-// Sets on `ts` (application context = problem): the RHS G, the RHS Jacobian by finite
-// differences with coloring on the block-tridiagonal pattern (7x7 blocks, node k couples to
-// k-1..k+1), used by implicit types, and LocalDragPostStep. Type, steps and
-// TSSetFromOptions are left to the caller.
+// Sets on `ts` the RHS Jacobian of G by finite differences with coloring on the
+// block-tridiagonal pattern (7x7 blocks, node k couples to k-1..k+1), used by implicit types.
+PetscErrorCode LocalDragSetRHSJacobian(TS ts, LocalDragProblem &problem);
+// Sets on `ts` (application context = problem): the RHS G, LocalDragSetRHSJacobian and
+// LocalDragPostStep. Type, steps and TSSetFromOptions are left to the caller.
 PetscErrorCode LocalDragSetUpTS(TS ts, LocalDragProblem &problem);
 // The post-step hook: renormalizes the quaternions and imposes the motor nodes at the TS time.
 PetscErrorCode LocalDragPostStep(TS ts);

@@ -148,12 +148,11 @@ PetscErrorCode Simulation::SetupTimeStepper() {
   PetscFunctionBeginUser;
   PetscCall(TSCreate(PETSC_COMM_SELF, &ts_));
   if (params_.model == FLUID_MODEL_NONE) {
-    // The coloring Jacobian of the drag model, for implicit TS types; the right-hand side,
-    // post-step and context set below replace the ones LocalDragSetUpTS sets.
+    // The coloring Jacobian of the drag model, for implicit TS types.
     PetscCall(LocalDragFromOptions(comm, drag_));
     drag_problem_.rods = &rods_;
     drag_problem_.drag = &drag_;
-    PetscCall(LocalDragSetUpTS(ts_, drag_problem_));
+    PetscCall(LocalDragSetRHSJacobian(ts_, drag_problem_));
   }
   PetscCall(TSSetApplicationContext(ts_, this));
   PetscCall(TSSetProblemType(ts_, TS_NONLINEAR));
