@@ -1,12 +1,10 @@
 #!/usr/bin/python3
-"""Plots a flagella run from its ParaView output (rods.pvd): per rod, the helix radius and
-pitch, the signed speed of the helical wave (positive: away from the motor) over the distal
-half, and the height of the free end, against time; and the centre lines at the last output.
+"""Plots the shape of the rods of a flagella run: per rod, the helix radius and pitch and the
+signed speed of the helical wave (positive: away from the motor) over the distal half, from
+rods.csv (measured by the run, lib/diagnostics.hpp), and from rods.pvd the free end against
+time and the centre lines at the last output.
 
     /usr/bin/python3 postprocess/plot_rods.py OUTPUT_DIR [-o FILE.png]
-
-The measures follow lib/diagnostics.hpp: second differences of the centre line point at
-the helix axis, and the wave speed is -handedness * Omega_axis / |chi|.
 """
 import argparse
 import os
@@ -34,39 +32,25 @@ def read_series(directory):
         reader.Update()
         poly = reader.GetOutput()
         X = vtk_to_numpy(poly.GetPoints().GetData())
-        data = poly.GetPointData()
-        rod = vtk_to_numpy(data.GetArray("rod"))
-        V = vtk_to_numpy(data.GetArray("velocity")) if data.HasArray("velocity") else np.zeros_like(X)
-        frames.append((t, X, V, rod))
+        rod = vtk_to_numpy(poly.GetPointData().GetArray("rod"))
+        frames.append((t, X, rod))
     return frames
 
 
-def helix(X, V):
-    with np.errstate(all="ignore"):
-        return _helix(X, V)
-
-
-def _helix(X, V):
-    """Radius, pitch, wave speed of the distal half of one rod (node 0 = motor)."""
-    X, V = X[len(X) // 2 :], V[len(X) // 2 :]
-    if len(X) < 5:
-        return np.nan, np.nan, np.nan
-    d0 = X[2:-1] - 2 * X[1:-2] + X[:-3]
-    d1 = X[3:] - 2 * X[2:-1] + X[1:-2]
-    c = np.cross(d0, d1)
-    dphi = np.arctan2(np.linalg.norm(c, axis=1), np.sum(d0 * d1, axis=1))
-    radius = np.mean(0.5 * (np.linalg.norm(d0, axis=1) + np.linalg.norm(d1, axis=1)) / (4 * np.sin(dphi / 2) ** 2))
-    axis = c.sum(axis=0)
-    if axis @ (X[-1] - X[0]) < 0:
-        axis = -axis
-    axis /= np.linalg.norm(axis)
-    pitch = np.mean(2 * np.pi * np.abs((X[2:-1] - X[1:-2]) @ axis) / dphi)
-    seg = np.diff(X, axis=0)
-    handedness = np.sign(np.sum(np.cross(seg[:-2], seg[1:-1]) * seg[2:]))
-    rho = -radius * d0 / np.linalg.norm(d0, axis=1)[:, None]
-    omega = np.mean(np.sum(np.cross(rho, V[1:-2]) * axis, axis=1) / np.sum(rho * rho, axis=1))
-    chi = 2 * np.pi / np.hypot(2 * np.pi * radius, pitch)
-    return radius, pitch, -handedness * omega / chi
+def read_helix(directory):
+    """Per rod: time, helix radius, pitch and wave speed from rods.csv (NaN while straight)."""
+    path = os.path.join(directory, "rods.csv")
+    if not os.path.exists(path):
+        sys.exit(f"plot_rods: no {path}: is {directory} the -output_dir of a run?")
+    rows = np.genfromtxt(path, delimiter=",", names=True)
+    rows = np.atleast_1d(rows)
+    series = {}
+    for r in sorted(set(rows["rod"].astype(int).tolist())):
+        mine = rows[rows["rod"] == r]
+        straight = mine["helix_radius"] == 0
+        values = [np.where(straight, np.nan, mine[c]) for c in ("helix_radius", "helix_pitch", "wave_speed")]
+        series[r] = (mine["time"], *values)
+    return series
 
 
 def main():
@@ -75,22 +59,23 @@ def main():
     parser.add_argument("-o", "--output", help="PNG file (default DIRECTORY/rods.png)")
     args = parser.parse_args()
     frames = read_series(args.directory)
-    rods = sorted(set(frames[0][3].tolist()))
+    helix = read_helix(args.directory)
+    rods = sorted(set(frames[0][2].tolist()))
     times = np.array([f[0] for f in frames])
     fig, axes = plt.subplots(2, 3, figsize=(14, 7.5))
     (ax_r, ax_p, ax_c), (ax_z, ax_xy, ax_3d) = axes
     ax_3d.remove()
     ax_3d = fig.add_subplot(2, 3, 6, projection="3d")
     for r in rods:
-        series = np.array([helix(X[rod == r], V[rod == r]) for _, X, V, rod in frames])
-        tip = np.array([X[rod == r][-1] for _, X, _, rod in frames])
+        t, radius, pitch, wave = helix[r]
+        tip = np.array([X[rod == r][-1] for _, X, rod in frames])
         label = f"rod {r}"
-        ax_r.plot(times, series[:, 0], label=label)
-        ax_p.plot(times, series[:, 1], label=label)
-        ax_c.plot(times, series[:, 2], label=label)
+        ax_r.plot(t, radius, label=label)
+        ax_p.plot(t, pitch, label=label)
+        ax_c.plot(t, wave, label=label)
         ax_z.plot(times, tip[:, 2], label=label)
         ax_xy.plot(tip[:, 0], tip[:, 1], label=label)
-        X = frames[-1][1][frames[-1][3] == r]
+        X = frames[-1][1][frames[-1][2] == r]
         ax_3d.plot(X[:, 0], X[:, 1], X[:, 2], lw=2, label=label)
     ax_r.axhline(0.2067, color="gray", ls=":", label="rest helix (eq. 10)")
     ax_p.axhline(2.136, color="gray", ls=":", label="rest helix (eq. 10)")
