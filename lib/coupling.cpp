@@ -16,7 +16,6 @@ public:
     PetscFunctionReturn(0);
   }
   PetscErrorCode Velocity(Vec f, PetscReal, Vec u) override { return solver_.Solve(f, u, p_); }
-  bool HasState() const override { return false; }
   Vec Pressure() const override { return p_; }
   PetscErrorCode Destroy() override {
     PetscFunctionBeginUser;
@@ -45,7 +44,6 @@ public:
     PetscCall(VecCopy(stepper_.Velocity(), u));
     PetscFunctionReturn(0);
   }
-  bool HasState() const override { return true; }
   Vec StateVelocity() const override { return stepper_.Velocity(); }
   PetscErrorCode Destroy() override { return stepper_.Destroy(); }
 

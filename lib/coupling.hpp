@@ -33,7 +33,6 @@ public:
   // Face velocity u due to the body force f (mean zero) held over [t, t + dt]. Stokes solves
   // instantaneously and ignores dt; Navier-Stokes advances its own velocity by dt.
   virtual PetscErrorCode Velocity(Vec f, PetscReal dt, Vec u) = 0;
-  virtual bool HasState() const = 0;
   // The velocity the model carries from step to step (Navier-Stokes), or null (Stokes).
   virtual Vec StateVelocity() const { return nullptr; }
   virtual Vec Pressure() const { return nullptr; }

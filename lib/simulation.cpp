@@ -238,6 +238,8 @@ PetscErrorCode Simulation::OpenOutput() {
   PetscCall(PetscViewerASCIIOpen(comm, (params_.output_dir + "/options.txt").c_str(), &viewer));
   PetscCall(PetscOptionsView(nullptr, viewer));
   PetscCall(PetscViewerDestroy(&viewer));
+  // The rods as resolved (ds rounded so that the length is exact, handedness as a sign).
+  PetscCall(RodSetView(rods_, PETSC_VIEWER_STDOUT_(comm)));
   rods_series_ = TimeSeriesIndex(params_.output_dir + "/rods.pvd");
   markers_series_ = TimeSeriesIndex(params_.output_dir + "/markers.pvd");
   fluid_series_ = TimeSeriesIndex(params_.output_dir + "/fluid.pvd");
