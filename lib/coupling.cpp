@@ -1,6 +1,7 @@
 // The generalized IB coupling; the equations are stated in coupling.hpp.
 #include "coupling.hpp"
 
+#include <array>
 #include <cmath>
 
 namespace flagella {
@@ -114,6 +115,11 @@ PetscErrorCode CouplingParamsFromOptions(MPI_Comm comm, CouplingParams &params) 
   PetscCall(PetscOptionsReal(
       "-ib_repulsion_stiffness", "Stiffness c_r of the repulsion between rods (g/s^2), eq. 28",
       "IBCoupling", params.repulsion.stiffness, &params.repulsion.stiffness, nullptr));
+  PetscCall(PetscOptionsReal("-ib_local_mobility_scale",
+                             "Factor on the measured local mobility of the implicitly integrated "
+                             "part (implicit TS types); larger is more stable, less accurate",
+                             "IBCoupling", params.local_mobility_scale,
+                             &params.local_mobility_scale, nullptr));
   PetscOptionsEnd();
   params.motor_reaction = (MotorReaction)reaction;
   PetscCheck(params.kernel_width >= 1, comm, PETSC_ERR_ARG_OUTOFRANGE,
@@ -124,6 +130,9 @@ PetscErrorCode CouplingParamsFromOptions(MPI_Comm comm, CouplingParams &params) 
              "-ib_beta must be positive (large means little slip), got %g", (double)params.beta);
   PetscCheck(params.repulsion.distance > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-ib_repulsion_distance must be positive, got %g", params.repulsion.distance);
+  PetscCheck(params.local_mobility_scale > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-ib_local_mobility_scale must be positive, got %g",
+             (double)params.local_mobility_scale);
   PetscCheck(params.repulsion.stiffness >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-ib_repulsion_stiffness must be non-negative, got %g", params.repulsion.stiffness);
   PetscFunctionReturn(0);
@@ -163,15 +172,28 @@ PetscErrorCode IBCoupling::Destroy() {
 
 void IBCoupling::ComputeLoads(double t, std::vector<RodNodes> &nodes,
                               std::vector<RodLoads> &loads) {
-  loads.resize(nodes.size());
   for (size_t r = 0; r < nodes.size(); ++r) {
     const RodParams &rod = rods_->rods[r];
     nodes[r].X[0] = rod.motor_position;
     nodes[r].q[0] = rod.motor->Orientation(t);
+  }
+  LawLoads(t, nodes, loads);
+}
+
+void IBCoupling::LawLoads(double t, const std::vector<RodNodes> &nodes,
+                          std::vector<RodLoads> &loads) {
+  loads.resize(nodes.size());
+  for (size_t r = 0; r < nodes.size(); ++r) {
     loads[r].Resize(nodes[r].size());
     loads[r].SetZero();
   }
   for (auto &law : laws_) law->AddLoads(*rods_, t, nodes, loads);
+}
+
+void IBCoupling::CrossRodJacobian(double t, const std::vector<RodNodes> &nodes,
+                                  std::vector<CrossRodBlock> &blocks) {
+  blocks.clear();
+  for (auto &law : laws_) law->AddCrossRodJacobian(*rods_, t, nodes, blocks);
 }
 
 PetscErrorCode IBCoupling::Evaluate(double t, PetscReal dt, std::vector<RodNodes> &nodes,
@@ -219,6 +241,34 @@ PetscErrorCode IBCoupling::Evaluate(double t, PetscReal dt, std::vector<RodNodes
     vel.Omega[0] = rod.motor->AngularVelocity(t);
   }
   velocities_ = velocities;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IBCoupling::LocalMobility(PetscReal ds, PetscReal *m_t, PetscReal *m_r) {
+  const PetscReal h = grid_->h, reach = 2 * params_.kernel_width * h;
+  const std::array<Eigen::Vector3d, 3> offsets = {
+      Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.5, 0.5, 0.5), Eigen::Vector3d(0.25, 0.5, 0.75)};
+  const Eigen::Vector3d centre(grid_->length[0] / 2, grid_->length[1] / 2, grid_->length[2] / 2);
+  PetscFunctionBeginUser;
+  PetscCheck(!fluid_->StateVelocity(), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONGSTATE,
+             "the local mobility is defined for the Stokes model only");
+  const int J = (int)std::ceil(reach / ds) - 1; // nodes j with |j| ds < reach
+  *m_t = *m_r = 0;
+  for (const Eigen::Vector3d &offset : offsets)
+    for (int c = 0; c < 3; ++c)
+      for (int torque = 0; torque < 2; ++torque) {
+        std::vector<Eigen::Vector3d> X, f, n;
+        for (int j = -J; j <= J; ++j) {
+          X.push_back(centre + h * offset + Eigen::Vector3d(0, 0, j * ds));
+          f.push_back(Eigen::Vector3d::Zero());
+          n.push_back(Eigen::Vector3d::Zero());
+          (torque ? n : f).back()[c] = 1;
+        }
+        PetscCall(transfer_.SpreadMeanFree(X, f, n, fb_));
+        PetscCall(fluid_->Velocity(fb_, 0, u_));
+        PetscCall(transfer_.Interpolate(u_, X, U_, W_));
+        (torque ? *m_r : *m_t) += (torque ? W_ : U_)[J][c] / (3 * offsets.size());
+      }
   PetscFunctionReturn(0);
 }
 

@@ -52,10 +52,11 @@ struct CouplingParams {
   PetscReal beta = 2e-4;     // rotational slip drag (g um/s)
   MotorReaction motor_reaction = MOTOR_REACTION_ABSORB;
   RepulsionParams repulsion; // used when there are two or more rods
+  PetscReal local_mobility_scale = 1; // factor on LocalMobility in implicit steps
 };
 
 // Reads -ib_kernel_width, -ib_alpha, -ib_beta, -motor_reaction, -ib_repulsion_distance,
-// -ib_repulsion_stiffness (validated, errors name option and value).
+// -ib_repulsion_stiffness, -ib_local_mobility_scale (validated, errors name option and value).
 PetscErrorCode CouplingParamsFromOptions(MPI_Comm comm, CouplingParams &params);
 
 // Rod node velocities, per rod.
@@ -75,10 +76,22 @@ public:
 
   // Loads of every registered law at time t (motor nodes set from their motors first).
   void ComputeLoads(double t, std::vector<RodNodes> &nodes, std::vector<RodLoads> &loads);
+  // The same for the nodes as they are (the motor nodes too).
+  void LawLoads(double t, const std::vector<RodNodes> &nodes, std::vector<RodLoads> &loads);
+  // The blocks of every law's AddCrossRodJacobian (blocks is overwritten).
+  void CrossRodJacobian(double t, const std::vector<RodNodes> &nodes,
+                        std::vector<CrossRodBlock> &blocks);
   // The whole coupling at time t over a fluid step dt (see the file comment). `nodes` is
   // updated to have its motor nodes at their prescribed state.
   PetscErrorCode Evaluate(double t, PetscReal dt, std::vector<RodNodes> &nodes,
                           std::vector<RodVelocities> &velocities);
+  // The local mobility of a rod node at spacing ds: the velocity m_t at a node of a straight
+  // line of nodes (spacing ds, every node within two kernel radii of it) that all apply the
+  // same unit force, and the angular velocity m_r when they all apply a unit torque (eq. 20-22
+  // without slip), averaged over the three directions and three places in a cell. These are
+  // the largest mobilities of loads that vary on the node scale, the scale of the stiff modes.
+  // Needs a fluid without state (Stokes).
+  PetscErrorCode LocalMobility(PetscReal ds, PetscReal *m_t, PetscReal *m_r);
   // Ydot = G(t, Y) for the state Vec of rod.hpp: the Stokes model's ODE, or with a fluid
   // that has state, the velocities after its step dt from t.
   PetscErrorCode RHS(PetscReal t, PetscReal dt, Vec Y, Vec Ydot);

@@ -8,8 +8,7 @@ void ElasticLoadLaw::AddLoads(const RodSet &rods, double, const std::vector<RodN
     AddElasticLoads(rods.rods[r].material, rods.rods[r].ds, nodes[r], loads[r]);
 }
 
-void RepulsionLoadLaw::AddLoads(const RodSet &rods, double, const std::vector<RodNodes> &nodes,
-                                std::vector<RodLoads> &loads) {
+void RepulsionLoadLaw::Gather(const RodSet &rods, const std::vector<RodNodes> &nodes) {
   X_.clear(), rod_.clear(), ds_.clear();
   for (size_t r = 0; r < nodes.size(); ++r)
     for (const auto &x : nodes[r].X) {
@@ -17,6 +16,19 @@ void RepulsionLoadLaw::AddLoads(const RodSet &rods, double, const std::vector<Ro
       rod_.push_back((int)r);
       ds_.push_back(rods.rods[r].ds);
     }
+}
+
+void RepulsionLoadLaw::AddCrossRodJacobian(const RodSet &rods, double,
+                                           const std::vector<RodNodes> &nodes,
+                                           std::vector<CrossRodBlock> &blocks) {
+  Gather(rods, nodes);
+  RepulsionJacobian(params_, X_, rod_, ds_, blocks_);
+  blocks.insert(blocks.end(), blocks_.begin(), blocks_.end());
+}
+
+void RepulsionLoadLaw::AddLoads(const RodSet &rods, double, const std::vector<RodNodes> &nodes,
+                                std::vector<RodLoads> &loads) {
+  Gather(rods, nodes);
   f_.assign(X_.size(), Eigen::Vector3d::Zero());
   pairs_ = AddRepulsion(params_, X_, rod_, ds_, f_);
   size_t j = 0;

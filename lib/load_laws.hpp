@@ -19,6 +19,11 @@ public:
   // Adds this law's loads at time t to `loads` (one RodLoads per rod, sized like `nodes`).
   virtual void AddLoads(const RodSet &rods, double t, const std::vector<RodNodes> &nodes,
                         std::vector<RodLoads> &loads) = 0;
+  // Appends d f_k/d X_l for node pairs on different rods (node indices over all rods in
+  // order), for a law whose forces couple rods: the part of its Jacobian that the within-rod
+  // Jacobian of the implicit split misses (simulation.hpp). Laws within a rod add nothing.
+  virtual void AddCrossRodJacobian(const RodSet &, double, const std::vector<RodNodes> &,
+                                   std::vector<CrossRodBlock> &) {}
 };
 
 // The Kirchhoff rod's elastic loads (rod_kernels.hpp), with each rod's own material.
@@ -36,6 +41,8 @@ public:
   const char *Name() const override { return "repulsion"; }
   void AddLoads(const RodSet &rods, double t, const std::vector<RodNodes> &nodes,
                 std::vector<RodLoads> &loads) override;
+  void AddCrossRodJacobian(const RodSet &rods, double t, const std::vector<RodNodes> &nodes,
+                           std::vector<CrossRodBlock> &blocks) override;
   long LastPairs() const { return pairs_; }
 
 private:
@@ -44,6 +51,8 @@ private:
   std::vector<Eigen::Vector3d> X_, f_;
   std::vector<int> rod_;
   std::vector<double> ds_;
+  std::vector<CrossRodBlock> blocks_;
+  void Gather(const RodSet &rods, const std::vector<RodNodes> &nodes);
 };
 
 } // namespace flagella

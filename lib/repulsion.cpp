@@ -14,11 +14,11 @@ std::int64_t CellKey(long i, long j, long k) {
   return ((i + off) << 42) | ((j + off) << 21) | (k + off);
 }
 
-} // namespace
-
-long AddRepulsion(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
-                  const std::vector<int> &rod, const std::vector<double> &ds,
-                  std::vector<Eigen::Vector3d> &f) {
+// Calls visit(k, l, r = X_k - X_l, d = |r|, c = c_r times the mean spacing) for every pair
+// of nodes k < l of different rods with 0 < d < D.
+template <typename Visit>
+long ForEachPair(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
+                 const std::vector<int> &rod, const std::vector<double> &ds, Visit visit) {
   const double D = params.distance;
   std::unordered_map<std::int64_t, std::vector<int>> cells;
   auto cell_of = [D](const Eigen::Vector3d &x) {
@@ -42,15 +42,40 @@ long AddRepulsion(const RepulsionParams &params, const std::vector<Eigen::Vector
             const Eigen::Vector3d r = X[k] - X[l];
             const double d = r.norm();
             if (d >= D || d == 0) continue;
-            const Eigen::Vector3d force =
-                0.5 * (ds[k] + ds[l]) * params.stiffness * (1 - d / D) * (r / d);
-            f[k] += force;
-            f[l] -= force;
+            visit(k, l, r, d, 0.5 * (ds[k] + ds[l]) * params.stiffness);
             ++pairs;
           }
         }
   }
   return pairs;
+}
+
+} // namespace
+
+long AddRepulsion(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
+                  const std::vector<int> &rod, const std::vector<double> &ds,
+                  std::vector<Eigen::Vector3d> &f) {
+  const double D = params.distance;
+  return ForEachPair(params, X, rod, ds,
+                     [&](int k, int l, const Eigen::Vector3d &r, double d, double c) {
+                       const Eigen::Vector3d force = c * (1 - d / D) * (r / d);
+                       f[k] += force;
+                       f[l] -= force;
+                     });
+}
+
+void RepulsionJacobian(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
+                       const std::vector<int> &rod, const std::vector<double> &ds,
+                       std::vector<CrossRodBlock> &blocks) {
+  const double D = params.distance;
+  blocks.clear();
+  ForEachPair(params, X, rod, ds, [&](int k, int l, const Eigen::Vector3d &r, double d, double c) {
+    // f_k = c (1/d - 1/D) r: d f_k/d r = c ((1/d - 1/D) I - r r^T / d^3), r = X_k - X_l.
+    const Eigen::Matrix3d A =
+        c * ((1 / d - 1 / D) * Eigen::Matrix3d::Identity() - r * r.transpose() / (d * d * d));
+    blocks.push_back({k, l, -A}); // d f_k/d X_l
+    blocks.push_back({l, k, -A}); // d f_l/d X_k (f_l = -f_k, d r/d X_k = I)
+  });
 }
 
 } // namespace flagella

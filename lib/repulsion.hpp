@@ -28,4 +28,15 @@ long AddRepulsion(const RepulsionParams &params, const std::vector<Eigen::Vector
                   const std::vector<int> &rod, const std::vector<double> &ds,
                   std::vector<Eigen::Vector3d> &f);
 
+// d f_k / d X_l of one interacting pair, k and l on different rods (a 3x3 block).
+struct CrossRodBlock {
+  int k, l;
+  Eigen::Matrix3d dfdx;
+};
+// The blocks d f_k/d X_l and d f_l/d X_k of every interacting pair (each pair's force depends
+// on X_k - X_l only, so d f_k/d X_k = -d f_k/d X_l: the self blocks are not listed).
+void RepulsionJacobian(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
+                       const std::vector<int> &rod, const std::vector<double> &ds,
+                       std::vector<CrossRodBlock> &blocks);
+
 } // namespace flagella

@@ -18,15 +18,14 @@ PetscErrorCode RHSFunction(TS, PetscReal t, Vec Y, Vec Ydot, void *ctx) {
 PetscErrorCode ColoringFunction(void *, Vec Y, Vec Ydot, void *ctx) {
   const LocalDragProblem *c = static_cast<const LocalDragProblem *>(ctx);
   PetscFunctionBeginUser;
-  PetscCall(LocalDragRHS(*c->rods, *c->drag, c->t, Y, Ydot));
+  if (c->function) PetscCall(c->function(c->context, c->t, Y, Ydot));
+  else PetscCall(LocalDragRHS(*c->rods, *c->drag, c->t, Y, Ydot));
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode RHSJacobian(TS, PetscReal t, Vec Y, Mat A, Mat B, void *ctx) {
-  LocalDragProblem *c = static_cast<LocalDragProblem *>(ctx);
   PetscFunctionBeginUser;
-  c->t = t;
-  PetscCall(MatFDColoringApply(B, c->fdc, Y, nullptr));
+  PetscCall(LocalDragComputeJacobian(*static_cast<LocalDragProblem *>(ctx), t, Y, B));
   if (A != B) {
     PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
@@ -88,22 +87,37 @@ PetscErrorCode LocalDragRHS(const RodSet &rods, const LocalDrag &drag, PetscReal
   std::vector<RodNodes> nodes;
   PetscFunctionBeginUser;
   PetscCall(RodStateGetNodes(rods, Y, nodes));
+  std::vector<RodLoads> loads(nodes.size());
+  for (std::size_t r = 0; r < nodes.size(); ++r) {
+    loads[r].Resize(nodes[r].size());
+    loads[r].SetZero();
+    AddElasticLoads(rods.rods[r].material, rods.rods[r].ds, nodes[r], loads[r]);
+  }
+  PetscCall(LocalDragRates(rods, drag, t, nodes, loads, Ydot));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode LocalDragRates(const RodSet &rods, const LocalDrag &drag, PetscReal t,
+                              const std::vector<RodNodes> &nodes,
+                              const std::vector<RodLoads> &loads, Vec Ydot) {
+  PetscFunctionBeginUser;
   std::vector<RodNodes> rates(nodes.size());
-  RodLoads loads;
   for (std::size_t r = 0; r < nodes.size(); ++r) {
     const RodParams &p = rods.rods[r];
     const std::size_t M = nodes[r].size();
-    loads.Resize(M);
-    loads.SetZero();
-    AddElasticLoads(p.material, p.ds, nodes[r], loads);
     rates[r].X.resize(M);
     rates[r].q.resize(M);
     for (std::size_t k = 0; k < M; ++k) {
       const bool motor = k == 0;
-      const Eigen::Vector3d omega =
-          motor ? p.motor->AngularVelocity(t) : Eigen::Vector3d(loads.n[k] / (drag.zeta_r * p.ds));
-      rates[r].X[k] =
-          motor ? Eigen::Vector3d::Zero() : Eigen::Vector3d(loads.f[k] / (drag.zeta_t * p.ds));
+      Eigen::Vector3d omega = p.motor->AngularVelocity(t), V = Eigen::Vector3d::Zero();
+      if (!motor) {
+        const Eigen::Vector3d &n = loads[r].n[k];
+        const Eigen::Vector3d D3 = TriadFromQuaternion(nodes[r].q[k]).col(2);
+        const Eigen::Vector3d n_slip = drag.axial_rotation ? Eigen::Vector3d(n.dot(D3) * D3) : n;
+        omega = n_slip / (drag.zeta_r * p.ds) + drag.mobility_r * n;
+        V = loads[r].f[k] * (1 / (drag.zeta_t * p.ds) + drag.mobility_t);
+      }
+      rates[r].X[k] = V;
       const Eigen::Vector4d qdot = QuaternionRate(omega, nodes[r].q[k]);
       rates[r].q[k] = Eigen::Quaterniond(qdot[0], qdot[1], qdot[2], qdot[3]);
     }
@@ -124,17 +138,23 @@ PetscErrorCode LocalDragPostStep(TS ts) {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode LocalDragSetRHSJacobian(TS ts, LocalDragProblem &problem) {
-  MPI_Comm comm = PetscObjectComm((PetscObject)ts);
+PetscErrorCode LocalDragCreateJacobian(MPI_Comm comm, LocalDragProblem &problem) {
   ISColoring iscoloring;
-  MatColoring mc;
   PetscFunctionBeginUser;
   PetscCall(CreateJacobianPattern(comm, *problem.rods, &problem.J));
-  PetscCall(MatColoringCreate(problem.J, &mc));
-  PetscCall(MatColoringSetType(mc, MATCOLORINGSL));
-  PetscCall(MatColoringSetFromOptions(mc));
-  PetscCall(MatColoringApply(mc, &iscoloring));
-  PetscCall(MatColoringDestroy(&mc));
+  // Unknown d of node k of rod r gets colour (3 r + k mod 3) 7 + d: columns of one colour
+  // share no row of the pattern.
+  const RodSet &rods = *problem.rods;
+  ISColoringValue *colors;
+  PetscCall(PetscMalloc1(kRodNodeDof * rods.NumNodes(), &colors));
+  for (std::size_t r = 0; r < rods.rods.size(); ++r)
+    for (PetscInt k = 0; k < rods.rods[r].M; ++k)
+      for (PetscInt d = 0; d < kRodNodeDof; ++d)
+        colors[kRodNodeDof * (rods.offset[r] + k) + d] =
+            (ISColoringValue)((3 * r + k % 3) * kRodNodeDof + d);
+  PetscCall(ISColoringCreate(comm, (PetscInt)(3 * rods.rods.size() * kRodNodeDof),
+                             kRodNodeDof * rods.NumNodes(), colors, PETSC_OWN_POINTER,
+                             &iscoloring));
   PetscCall(MatFDColoringCreate(problem.J, iscoloring, &problem.fdc));
   PetscCall(MatFDColoringSetFunction(problem.fdc,
                                      reinterpret_cast<PetscErrorCode (*)(void)>(
@@ -143,6 +163,19 @@ PetscErrorCode LocalDragSetRHSJacobian(TS ts, LocalDragProblem &problem) {
   PetscCall(MatFDColoringSetFromOptions(problem.fdc));
   PetscCall(MatFDColoringSetUp(problem.J, iscoloring, problem.fdc));
   PetscCall(ISColoringDestroy(&iscoloring));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode LocalDragComputeJacobian(LocalDragProblem &problem, PetscReal t, Vec Y, Mat B) {
+  PetscFunctionBeginUser;
+  problem.t = t;
+  PetscCall(MatFDColoringApply(B, problem.fdc, Y, nullptr));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode LocalDragSetRHSJacobian(TS ts, LocalDragProblem &problem) {
+  PetscFunctionBeginUser;
+  PetscCall(LocalDragCreateJacobian(PetscObjectComm((PetscObject)ts), problem));
   PetscCall(TSSetRHSJacobian(ts, problem.J, problem.J, RHSJacobian, &problem));
   PetscFunctionReturn(0);
 }

@@ -22,6 +22,13 @@ namespace flagella {
 struct LocalDrag {
   PetscReal zeta_t = 2e-4; // g/(um s)
   PetscReal zeta_r = 2e-4; // g um/s
+  // The local part of the IB coupling (coupling.hpp) is this model with zeta = the slip drags,
+  // the rotational drag acting on the twist moment n.D3 only (eq. 23), and the velocity a point
+  // load gives its own point through the fluid added:
+  //   dX_k/dt = f_k (1/(zeta_t ds) + m_t),  omega_k = (n_k.D3) D3/(zeta_r ds) + m_r n_k.
+  bool axial_rotation = false;
+  PetscReal mobility_t = 0; // m_t (um/(g s))
+  PetscReal mobility_r = 0; // m_r (1/(g um s))
 };
 
 PetscErrorCode LocalDragFromOptions(MPI_Comm comm, LocalDrag &drag);
@@ -29,18 +36,34 @@ PetscErrorCode LocalDragFromOptions(MPI_Comm comm, LocalDrag &drag);
 // Ydot = G(t, Y) of the drag model for the state layout of rod.hpp.
 PetscErrorCode LocalDragRHS(const RodSet &rods, const LocalDrag &drag, PetscReal t, Vec Y,
                             Vec Ydot);
+// Ydot from given loads of every node of `nodes` (the mapping of the file comment, with the
+// motor nodes following their motors).
+PetscErrorCode LocalDragRates(const RodSet &rods, const LocalDrag &drag, PetscReal t,
+                              const std::vector<RodNodes> &nodes,
+                              const std::vector<RodLoads> &loads, Vec Ydot);
 
 // What a TS needs for the drag model; it must outlive the TS it is set on.
 struct LocalDragProblem {
   const RodSet *rods = nullptr;
   const LocalDrag *drag = nullptr;
+  // The function whose Jacobian is computed: LocalDragRHS if null, else function(context, t,
+  // Y, G), e.g. the drag mapping of loads that include other laws than the elastic one.
+  PetscErrorCode (*function)(void *context, PetscReal t, Vec Y, Vec G) = nullptr;
+  void *context = nullptr;
   PetscReal t = 0;             // time at which the coloring Jacobian evaluates G
   Mat J = nullptr;             // block-tridiagonal Jacobian of G
   MatFDColoring fdc = nullptr; // its finite-difference coloring
 };
 
-// Sets on `ts` the RHS Jacobian of G by finite differences with coloring on the
-// block-tridiagonal pattern (7x7 blocks, node k couples to k-1..k+1), used by implicit types.
+// Creates problem.J (block-tridiagonal pattern: 7x7 blocks, node k couples to k-1..k+1
+// within a rod) and its finite-difference coloring on `comm`. Different rods get different
+// colours, so loads that couple rods (repulsion) change only entries outside the pattern:
+// J is then the exact within-rod part of the Jacobian.
+PetscErrorCode LocalDragCreateJacobian(MPI_Comm comm, LocalDragProblem &problem);
+// B <- dG/dY at (t, Y) by the coloring; B has the pattern of problem.J.
+PetscErrorCode LocalDragComputeJacobian(LocalDragProblem &problem, PetscReal t, Vec Y, Mat B);
+// Sets on `ts` the RHS Jacobian of G (LocalDragCreateJacobian, LocalDragComputeJacobian),
+// used by implicit types.
 PetscErrorCode LocalDragSetRHSJacobian(TS ts, LocalDragProblem &problem);
 // Sets on `ts` (application context = problem): the RHS G, LocalDragSetRHSJacobian and
 // LocalDragPostStep. Type, steps and TSSetFromOptions are left to the caller.

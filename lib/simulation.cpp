@@ -147,13 +147,7 @@ PetscErrorCode Simulation::SetupTimeStepper() {
   MPI_Comm comm = comm_;
   PetscFunctionBeginUser;
   PetscCall(TSCreate(PETSC_COMM_SELF, &ts_));
-  if (params_.model == FLUID_MODEL_NONE) {
-    // The coloring Jacobian of the drag model, for implicit TS types.
-    PetscCall(LocalDragFromOptions(comm, drag_));
-    drag_problem_.rods = &rods_;
-    drag_problem_.drag = &drag_;
-    PetscCall(LocalDragSetRHSJacobian(ts_, drag_problem_));
-  }
+  if (params_.model == FLUID_MODEL_NONE) PetscCall(LocalDragFromOptions(comm, drag_));
   PetscCall(TSSetApplicationContext(ts_, this));
   PetscCall(TSSetProblemType(ts_, TS_NONLINEAR));
   PetscCall(TSSetType(ts_, TSEULER));
@@ -162,6 +156,7 @@ PetscErrorCode Simulation::SetupTimeStepper() {
   PetscCall(TSSetMaxTime(ts_, 1e-3));
   PetscCall(TSSetMaxSteps(ts_, PETSC_MAX_INT));
   PetscCall(TSSetExactFinalTime(ts_, TS_EXACTFINALTIME_MATCHSTEP));
+  PetscCall(TSSetErrorIfStepFails(ts_, PETSC_FALSE)); // Run() reports a failed step
   PetscCall(TSSetRHSFunction(ts_, nullptr, RHSFunction, this));
   PetscCall(TSSetPreStep(ts_, PreStep));
   PetscCall(TSSetPostStep(ts_, PostStep));
@@ -171,6 +166,28 @@ PetscErrorCode Simulation::SetupTimeStepper() {
   PetscCall(TSGetTimeStep(ts_, &dt));
   PetscCheck(dt > 0 && std::isfinite(dt), comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-ts_dt must be positive (s), got %g", (double)dt);
+  // Every type but the explicit ones integrates the local part of G implicitly (see
+  // simulation.hpp); with no fluid that part is all of G.
+  TSType type;
+  PetscBool explicit_type = PETSC_FALSE;
+  PetscCall(TSGetType(ts_, &type));
+  for (const char *name : {TSEULER, TSRK, TSSSP})
+    if (!explicit_type) PetscCall(PetscStrcmp(type, name, &explicit_type));
+  split_ = !explicit_type && params_.model != FLUID_MODEL_NAVIER_STOKES;
+  if (split_) {
+    drag_problem_.rods = &rods_;
+    drag_problem_.drag = &drag_;
+    drag_problem_.function = LocalRate;
+    drag_problem_.context = this;
+    PetscCall(LocalDragCreateJacobian(PETSC_COMM_SELF, drag_problem_));
+    // The system matrix: the within-rod pattern of L's Jacobian plus the blocks of loads
+    // that couple rods, which come and go with the contacts.
+    PetscCall(MatDuplicate(drag_problem_.J, MAT_DO_NOT_COPY_VALUES, &jacobian_));
+    PetscCall(MatSetOption(jacobian_, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
+    PetscCall(VecDuplicate(Y_, &local_rate_));
+    PetscCall(TSSetIFunction(ts_, nullptr, IFunction, this));
+    PetscCall(TSSetIJacobian(ts_, jacobian_, jacobian_, IJacobian, this));
+  }
 
   PetscFunctionReturn(0);
 }
@@ -204,7 +221,32 @@ PetscErrorCode Simulation::SetupFluid() {
     }
     PetscCall(CouplingParamsFromOptions(comm, coupling_params_));
     PetscCall(coupling_.Setup(grid_, rods_, coupling_params_, fluid_.get()));
+    if (params_.model == FLUID_MODEL_STOKES) PetscCall(SetupLocalMobility());
   }
+  PetscFunctionReturn(0);
+}
+
+// The local part L of the Stokes model's G: the rod's own loads through the slip law plus the
+// self-mobility of a point load (LocalDrag). It holds the stiff modes (stretch, shear and
+// bending at the node scale, which move a node against its own drag); the hydrodynamic
+// interaction between nodes is in G - L. Explicit types never use it.
+PetscErrorCode Simulation::SetupLocalMobility() {
+  TSType type;
+  PetscFunctionBeginUser;
+  if (!split_) PetscFunctionReturn(0);
+  PetscCall(TSGetType(ts_, &type));
+  drag_.zeta_t = coupling_params_.alpha;
+  drag_.zeta_r = coupling_params_.beta;
+  drag_.axial_rotation = true;
+  PetscReal ds = PETSC_MAX_REAL;
+  for (const RodParams &rod : rods_.rods) ds = std::min(ds, rod.ds);
+  PetscCall(coupling_.LocalMobility(ds, &drag_.mobility_t, &drag_.mobility_r));
+  drag_.mobility_t *= coupling_params_.local_mobility_scale;
+  drag_.mobility_r *= coupling_params_.local_mobility_scale;
+  PetscCall(PetscPrintf(comm_,
+                        "flagella: -ts_type %s integrates the local coupling implicitly: "
+                        "mobility m_t = %.4g um/(g s), m_r = %.4g 1/(g um s)\n",
+                        type, (double)drag_.mobility_t, (double)drag_.mobility_r));
   PetscFunctionReturn(0);
 }
 
@@ -276,11 +318,17 @@ PetscErrorCode Simulation::CheckUnusedOptions() {
   PetscFunctionBeginUser;
   PetscCall(PetscOptionsLeftGet(nullptr, &count, &names, &values));
   std::string list;
+  PetscInt unused = 0;
   for (PetscInt i = 0; i < count; ++i) {
-    list += std::string(" -") + names[i];
+    // Viewers and tests that PETSc reads only when a solve ends (-ts_view, -ksp_view_mat,
+    // -snes_test_jacobian, ...) are not unused yet.
+    const std::string name = names[i];
+    if (name.find("view") != std::string::npos || name.find("_test_") != std::string::npos)
+      continue;
+    list += " -" + name;
     if (values[i]) list += std::string(" ") + values[i];
+    ++unused;
   }
-  const PetscInt unused = count;
   PetscCall(PetscOptionsLeftRestore(nullptr, &count, &names, &values));
   if (unused > 0 && params_.allow_unused)
     PetscCall(
@@ -296,11 +344,77 @@ PetscErrorCode Simulation::RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void
   auto *sim = static_cast<Simulation *>(ctx);
   PetscFunctionBeginUser;
   if (sim->params_.model == FLUID_MODEL_NONE) {
-    PetscCall(LocalDragRHS(sim->rods_, sim->drag_, t, Y, Ydot));
+    if (sim->split_) PetscCall(VecZeroEntries(Ydot)); // G is all implicit
+    else PetscCall(LocalDragRHS(sim->rods_, sim->drag_, t, Y, Ydot));
   } else {
     PetscReal dt;
     PetscCall(TSGetTimeStep(ts, &dt));
     PetscCall(sim->coupling_.RHS(t, dt, Y, Ydot));
+    if (sim->split_) {
+      PetscCall(LocalRate(sim, t, Y, sim->local_rate_));
+      PetscCall(VecAXPY(Ydot, -1, sim->local_rate_));
+    }
+  }
+  PetscFunctionReturn(0);
+}
+
+// L(t, Y): the loads of every law of the coupling (elastic, repulsion) through the local
+// mobility; with no fluid, the drag model. The motor nodes are taken from Y, not from their
+// motors at t, so that L depends on t only through the motor rate (the Rosenbrock types
+// assume that the implicit part depends on t weakly; they lose an order otherwise).
+PetscErrorCode Simulation::LocalRate(void *ctx, PetscReal t, Vec Y, Vec L) {
+  auto *sim = static_cast<Simulation *>(ctx);
+  PetscFunctionBeginUser;
+  if (sim->params_.model == FLUID_MODEL_NONE) {
+    PetscCall(LocalDragRHS(sim->rods_, sim->drag_, t, Y, L));
+  } else {
+    PetscCall(RodStateGetNodes(sim->rods_, Y, sim->local_nodes_));
+    sim->coupling_.LawLoads(t, sim->local_nodes_, sim->local_loads_);
+    PetscCall(LocalDragRates(sim->rods_, sim->drag_, t, sim->local_nodes_, sim->local_loads_, L));
+  }
+  PetscFunctionReturn(0);
+}
+
+// F(t, Y, Ydot) = Ydot - L(t, Y), the implicit part of the split.
+PetscErrorCode Simulation::IFunction(TS, PetscReal t, Vec Y, Vec Ydot, Vec F, void *ctx) {
+  PetscFunctionBeginUser;
+  PetscCall(LocalRate(ctx, t, Y, F));
+  PetscCall(VecAYPX(F, -1, Ydot));
+  PetscFunctionReturn(0);
+}
+
+// dF/dY + shift dF/dYdot = shift I - dL/dY.
+PetscErrorCode Simulation::IJacobian(TS, PetscReal t, Vec Y, Vec, PetscReal shift, Mat A, Mat B,
+                                     void *ctx) {
+  auto *sim = static_cast<Simulation *>(ctx);
+  PetscFunctionBeginUser;
+  Mat J = sim->drag_problem_.J;
+  PetscCall(LocalDragComputeJacobian(sim->drag_problem_, t, Y, J));
+  PetscCall(MatZeroEntries(B));
+  PetscCall(MatAXPY(B, -1, J, SUBSET_NONZERO_PATTERN));
+  PetscCall(MatShift(B, shift));
+  if (sim->params_.model == FLUID_MODEL_STOKES) {
+    // - d L_X/d X for nodes on different rods: mobility of the row's node times d f/d X.
+    const RodSet &rods = sim->rods_;
+    std::vector<CrossRodBlock> &blocks = sim->cross_blocks_;
+    PetscCall(RodStateGetNodes(rods, Y, sim->local_nodes_));
+    sim->coupling_.CrossRodJacobian(t, sim->local_nodes_, blocks);
+    for (const CrossRodBlock &b : blocks) {
+      size_t r = 0;
+      while (r + 1 < rods.rods.size() && rods.offset[r + 1] <= b.k) ++r;
+      if (b.k == rods.offset[r]) continue; // a motor node does not move
+      const PetscReal mobility = 1 / (sim->drag_.zeta_t * rods.rods[r].ds) + sim->drag_.mobility_t;
+      const Eigen::Matrix<PetscScalar, 3, 3, Eigen::RowMajor> value = -mobility * b.dfdx;
+      PetscInt rows[3], cols[3];
+      for (int c = 0; c < 3; ++c) rows[c] = kRodNodeDof * b.k + c, cols[c] = kRodNodeDof * b.l + c;
+      PetscCall(MatSetValues(B, 3, rows, 3, cols, value.data(), ADD_VALUES));
+    }
+    PetscCall(MatAssemblyBegin(B, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatAssemblyEnd(B, MAT_FINAL_ASSEMBLY));
+  }
+  if (A != B) {
+    PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
   }
   PetscFunctionReturn(0);
 }
@@ -547,6 +661,17 @@ PetscErrorCode Simulation::Run() {
   PetscFunctionBeginUser;
   if (help_only_) PetscFunctionReturn(0);
   PetscCall(TSSolve(ts_, Y_));
+  TSConvergedReason reason;
+  PetscCall(TSGetConvergedReason(ts_, &reason));
+  if (reason < 0 && !Stopped()) {
+    std::ostringstream msg;
+    msg.precision(6);
+    msg << "the step from t = " << t_prev_ << " s (step " << step_prev_ << ", dt " << dt_prev_
+        << " s) failed: " << TSConvergedReasons[reason]
+        << "; reduce -ts_dt, or let the step adapt (-ts_adapt_type basic "
+           "-ts_max_snes_failures -1)";
+    stop_reason_ = msg.str();
+  }
   if (Stopped()) {
     PetscCall(PetscPrintf(comm_, "flagella: %s\n", stop_reason_.c_str()));
     PetscCall(WriteCheckpoint(step_prev_, t_prev_, dt_prev_, Y_prev_));
@@ -567,6 +692,8 @@ PetscErrorCode Simulation::Destroy() {
   PetscCall(LocalDragProblemDestroy(drag_problem_));
   PetscCall(VecDestroy(&Y_));
   PetscCall(VecDestroy(&Y_prev_));
+  PetscCall(VecDestroy(&local_rate_));
+  PetscCall(MatDestroy(&jacobian_));
   if (fluid_) {
     PetscCall(coupling_.Destroy());
     PetscCall(fluid_->Destroy());

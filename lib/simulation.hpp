@@ -7,6 +7,16 @@
 //                  X^n, move the rods; this is -ts_type euler with the fluid step inside the
 //                  right-hand side (so no other TS type is accepted);
 //   none           the local drag model (rod_drag.hpp), no grid.
+// Explicit TS types (euler, rk, ssp) integrate G as it is. Every other type integrates the
+// split G = L + (G - L): F(t, Y, Ydot) = Ydot - L(t, Y) is the implicit part (IFunction, with
+// the coloring Jacobian of L) and G - L the explicit one (RHSFunction). L is the local part
+// of the coupling: each node moves under its own loads through the slip law plus the local
+// mobility of the fluid (IBCoupling::LocalMobility, times -ib_local_mobility_scale), which
+// holds the stiff modes; the hydrodynamic interaction between nodes stays in G - L. So
+// IMEX types (-ts_type rosw: linearly implicit, one fluid solve per stage; -ts_type arkimex)
+// step far beyond the explicit limit, and fully implicit types (beuler, bdf, theta) solve
+// for all of G by Newton with the Jacobian of L (add -snes_mf_operator for Jacobian-free
+// Newton-Krylov with L as the preconditioner). With no fluid, L is all of G.
 // After each step the quaternions are renormalized and the motor nodes imposed; a step that
 // produces a non-finite value, or a strain above -max_strain, stops the run.
 #pragma once
@@ -56,12 +66,17 @@ public:
 
 private:
   static PetscErrorCode RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void *ctx);
+  static PetscErrorCode LocalRate(void *ctx, PetscReal t, Vec Y, Vec L);
+  static PetscErrorCode IFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, Vec F, void *ctx);
+  static PetscErrorCode IJacobian(TS ts, PetscReal t, Vec Y, Vec Ydot, PetscReal shift, Mat A,
+                                  Mat B, void *ctx);
   static PetscErrorCode PostStep(TS ts);
   static PetscErrorCode Monitor(TS ts, PetscInt step, PetscReal t, Vec Y, void *ctx);
   PetscErrorCode ReadOptions();
   PetscErrorCode SetupRods();
   PetscErrorCode SetupTimeStepper();
   PetscErrorCode SetupFluid();
+  PetscErrorCode SetupLocalMobility();
   PetscErrorCode SetupMarkers();
   PetscErrorCode OpenOutput();
   PetscErrorCode CheckUnusedOptions();
@@ -88,7 +103,13 @@ private:
   CouplingParams coupling_params_;
   IBCoupling coupling_;
   LocalDrag drag_;
-  LocalDragProblem drag_problem_;
+  LocalDragProblem drag_problem_; // the Jacobian of L
+  bool split_ = false;            // G = (G - L) explicit + L implicit
+  Vec local_rate_ = nullptr;      // L(t, Y), scratch
+  std::vector<RodNodes> local_nodes_;
+  std::vector<RodLoads> local_loads_;
+  std::vector<CrossRodBlock> cross_blocks_;
+  Mat jacobian_ = nullptr; // shift I - dL/dY, with the blocks between rods
   TS ts_ = nullptr;
   Vec Y_ = nullptr;
   TimeSeriesIndex rods_series_{""}, markers_series_{""}, fluid_series_{""};

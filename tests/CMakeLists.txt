@@ -58,6 +58,9 @@ flagella_add_test(coupling EXE test_coupling LABELS unit ARGS --gtest_filter=-Re
 flagella_add_test(coupling_wave_direction EXE test_coupling LABELS regression ARGS --gtest_filter=Regression.*)
 flagella_add_test(coupling_np2 EXE test_coupling NP 2 LABELS unit ARGS --gtest_filter=-Regression.*:*RungeKutta*)
 
+flagella_add_executable(test_implicit test_implicit.cpp)
+flagella_add_test(implicit_steps EXE test_implicit LABELS regression)
+
 # Every scene starts: reads its options (all used), builds grid, fluid and rods, takes two steps.
 file(GLOB scene_files RELATIVE ${PROJECT_SOURCE_DIR}/options ${PROJECT_SOURCE_DIR}/options/*.opts)
 foreach(scene ${scene_files})

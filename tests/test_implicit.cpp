@@ -1,0 +1,128 @@
+// Time steps beyond the explicit limit: the stability limit of the paper's explicit Euler
+// scheme, the split scheme (local part implicit, the rest explicit) far past it, and the
+// convergence orders in dt of the split Rosenbrock and of backward Euler.
+#include "simulation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+using namespace flagella;
+using Eigen::Vector3d;
+
+namespace {
+
+// The paper's rod and fluid (Table I defaults) on a coarse 16^3 grid, h = 0.625 um. The
+// explicit Euler limit of this scene over 5 ms is in [1.00e-5, 1.07e-5) s
+// (postprocess/stability_limit.py --time 5e-3 -- <this scene> -ts_type euler).
+const std::string kScene = "-grid_n 16 -domain_length 10 -rods 1 -rod_length 6 "
+                           "-rod0_motor_position 5,5,2 -rod0_motor_frequency 100 "
+                           "-fluid_solver fft -output_interval 1e-3 ";
+const double kEulerLimit = 1.0e-5;
+
+struct Outcome {
+  bool stopped = false;
+  std::string reason;
+  std::vector<RodNodes> nodes;
+};
+
+Outcome RunScene(const std::string &options) {
+  char tmpl[] = "/tmp/flagella_implicit_XXXXXX";
+  const std::string dir = mkdtemp(tmpl);
+  PetscOptionsClear(nullptr);
+  PetscOptionsInsertString(nullptr, (kScene + options + " -output_dir " + dir).c_str());
+  Simulation sim;
+  Outcome out;
+  EXPECT_EQ(sim.Setup(PETSC_COMM_SELF), 0);
+  EXPECT_EQ(sim.Run(), 0);
+  out.stopped = sim.Stopped();
+  out.reason = sim.StopReason();
+  RodStateGetNodes(sim.Rods(), sim.State(), out.nodes);
+  sim.Destroy();
+  PetscOptionsClear(nullptr);
+  std::filesystem::remove_all(dir);
+  return out;
+}
+
+double MaxPositionDifference(const std::vector<RodNodes> &a, const std::vector<RodNodes> &b) {
+  double d = 0;
+  for (size_t k = 0; k < a[0].size(); ++k) d = std::max(d, (a[0].X[k] - b[0].X[k]).norm());
+  return d;
+}
+
+std::string Fixed(const std::string &type, double dt, double t_end) {
+  char buf[200];
+  std::snprintf(buf, sizeof(buf), "-ts_type %s -ts_adapt_type none -ts_dt %.10g -ts_max_time %.10g",
+                type.c_str(), dt, t_end);
+  return buf;
+}
+
+TEST(StabilityLimit, ExplicitEulerIsStableBelowItsLimitAndStopsAboveIt) {
+  const Outcome below = RunScene(Fixed("euler", 0.8 * kEulerLimit, 5e-3));
+  EXPECT_FALSE(below.stopped) << below.reason;
+  const Outcome above = RunScene(Fixed("euler", 1.3 * kEulerLimit, 5e-3));
+  EXPECT_TRUE(above.stopped);
+  EXPECT_NE(above.reason.find("unstable at step"), std::string::npos) << above.reason;
+}
+
+TEST(StabilityLimit, SplitRosenbrockIsStableAtTenTimesTheEulerLimit) {
+  const Outcome split = RunScene(Fixed("rosw -ts_rosw_type 2m", 10 * kEulerLimit, 2e-2));
+  EXPECT_FALSE(split.stopped) << split.reason;
+  // The same step without the local part implicit is explicit RK2 and blows up.
+  const Outcome rk = RunScene(Fixed("rk -ts_rk_type 2a", 10 * kEulerLimit, 2e-2));
+  EXPECT_TRUE(rk.stopped);
+}
+
+TEST(StabilityLimit, FailedNewtonSolveStopsWithMessage) {
+  // Newton with only the local part's Jacobian does not converge at 10x the Euler limit: the
+  // run stops, naming the failure, instead of aborting.
+  const Outcome be = RunScene(Fixed("beuler", 10 * kEulerLimit, 1e-3));
+  EXPECT_TRUE(be.stopped);
+  EXPECT_NE(be.reason.find("DIVERGED_NONLINEAR_SOLVE"), std::string::npos) << be.reason;
+  // Jacobian-free Newton-Krylov with that Jacobian as preconditioner does.
+  const Outcome jfnk = RunScene(Fixed("beuler", 10 * kEulerLimit, 1e-3) + " -snes_mf_operator");
+  EXPECT_FALSE(jfnk.stopped) << jfnk.reason;
+}
+
+TEST(Convergence, SplitRosenbrockIsSecondOrderInDt) {
+  // Errors at the end of 2 ms (the rod coiling from straight) against a run at dt/16.
+  const double t_end = 2e-3, dt = 2e-5;
+  const auto reference = RunScene(Fixed("rosw -ts_rosw_type 2m", dt / 16, t_end)).nodes;
+  std::vector<double> errors;
+  for (double step : {dt, dt / 2, dt / 4}) {
+    const Outcome out = RunScene(Fixed("rosw -ts_rosw_type 2m", step, t_end));
+    ASSERT_FALSE(out.stopped) << out.reason;
+    errors.push_back(MaxPositionDifference(out.nodes, reference));
+  }
+  for (size_t i = 0; i + 1 < errors.size(); ++i) {
+    const double order = std::log2(errors[i] / errors[i + 1]);
+    std::printf("dt %.3g: error %.3e um, observed order %.2f\n", dt / (1 << i), errors[i], order);
+    EXPECT_GT(order, 1.7);
+    EXPECT_LT(order, 2.6);
+  }
+}
+
+TEST(Convergence, FullyImplicitEulerMatchesExplicitEuler) {
+  // Backward Euler through SNES (Newton with the local part's Jacobian) and explicit Euler
+  // are both first order: at the same small dt they agree to O(dt), and halving dt halves
+  // the difference.
+  const double t_end = 1e-3;
+  std::vector<double> differences;
+  for (double dt : {4e-6, 2e-6}) {
+    const Outcome be = RunScene(Fixed("beuler", dt, t_end) + " -snes_rtol 1e-10 -snes_atol 1e-12");
+    const Outcome fe = RunScene(Fixed("euler", dt, t_end));
+    ASSERT_FALSE(be.stopped) << be.reason;
+    ASSERT_FALSE(fe.stopped) << fe.reason;
+    differences.push_back(MaxPositionDifference(be.nodes, fe.nodes));
+  }
+  const double order = std::log2(differences[0] / differences[1]);
+  std::printf("backward vs forward Euler: %.3e, %.3e um, order %.2f\n", differences[0],
+              differences[1], order);
+  EXPECT_GT(order, 0.8);
+  EXPECT_LT(order, 1.3);
+}
+
+} // namespace
