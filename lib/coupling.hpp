@@ -52,7 +52,10 @@ struct CouplingParams {
   PetscReal beta = 2e-4;     // rotational slip drag (g um/s)
   MotorReaction motor_reaction = MOTOR_REACTION_ABSORB;
   RepulsionParams repulsion; // used when there are two or more rods
-  PetscReal local_mobility_scale = 1; // factor on LocalMobility in implicit steps
+  // Factor on LocalMobility in implicit steps: a margin over the straight line it measures
+  // (coiled turns and a neighbouring rod add mobility; two rods at 64^3 from the straight
+  // start fail at dt = 2e-5 s with 1 and run with 2).
+  PetscReal local_mobility_scale = 2;
 };
 
 // Reads -ib_kernel_width, -ib_alpha, -ib_beta, -motor_reaction, -ib_repulsion_distance,

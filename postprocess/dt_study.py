@@ -7,8 +7,8 @@ Errors are relative to the first case (the reference: give it a small explicit d
 that stops itself as unstable is reported as such.
 
     /usr/bin/python3 postprocess/dt_study.py [--flagella build/app/flagella] [--time 0.03]
-        [--window 0.01] [--csv out.csv] --case 'euler@1e-6' --case 'rosw -ts_rosw_type theta1@1e-4'
-        ... -- FLAGELLA OPTIONS...
+        [--window 0.01] [--csv out.csv] [--reference earlier.csv] --case 'euler@1e-6'
+        --case 'rosw -ts_rosw_type theta1@1e-4' ... -- FLAGELLA OPTIONS...
 
 A case is "TS OPTIONS@DT": the words before @ are passed as options, with -ts_type prepended
 to the first word ('euler@2e-6' is -ts_type euler -ts_dt 2e-6), and the step is fixed
@@ -61,6 +61,9 @@ def main():
     parser.add_argument("--case", action="append", required=True,
                         help="'TS OPTIONS@DT'; the first case is the reference")
     parser.add_argument("--csv", help="also write the results to this CSV file")
+    parser.add_argument("--reference", metavar="CSV",
+                        help="take the reference from the first row of an earlier --csv file "
+                             "instead of running the first case")
     parser.add_argument("options", nargs=argparse.REMAINDER)
     args = parser.parse_args()
     options = [o for o in args.options if o != "--"]
@@ -68,6 +71,15 @@ def main():
     print("| scheme @ dt (s) | steps | wall (s) | torque (g um^2/s^2) | err | radius (um) | err "
           "| pitch (um) | err | wave (um/s) | err | max strain |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    if args.reference:
+        with open(args.reference) as f:
+            ref = next(csv.DictReader(f))
+        ref = {k: (v == "True" if k == "stable" else v if k == "case" else float(v))
+               for k, v in ref.items() if v != ""}
+        results.append(ref)
+        print(f"| {ref['case']} (from {args.reference}) | {int(ref['steps'])} | {ref['wall']:.1f} | "
+              + " | ".join(f"{ref[q]:.5g} | 0.00 %" for q in QUANTITIES)
+              + f" | {ref['max_strain']:.2g} |", flush=True)
     for case in args.case:
         r = run_case(args.flagella, options, case, args.time, args.window)
         results.append(r)

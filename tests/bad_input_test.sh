@@ -45,6 +45,7 @@ check "-domain_length: must be positive, got -5" -domain_length -5
 check "-rod_a1 must be positive, got -1" -rod_a1 -1
 check "-rod_b3 must be positive" -rod_b3 0
 check "-fluid_mu: viscosity must be positive" -fluid_mu 0
+check "-ib_local_mobility_scale must be positive, got 0" -ib_local_mobility_scale 0
 check "-ib_kernel_width must be an integer >= 1, got 0" -ib_kernel_width 0
 check "Input string 1.5 has no integer value" -ib_kernel_width 1.5
 check "-ib_kernel_width: must be an integer in [1, 8], got 9" -ib_kernel_width 9

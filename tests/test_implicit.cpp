@@ -87,21 +87,36 @@ TEST(StabilityLimit, FailedNewtonSolveStopsWithMessage) {
   EXPECT_FALSE(jfnk.stopped) << jfnk.reason;
 }
 
-TEST(Convergence, SplitRosenbrockIsSecondOrderInDt) {
-  // Errors at the end of 2 ms (the rod coiling from straight) against a run at dt/16.
-  const double t_end = 2e-3, dt = 2e-5;
-  const auto reference = RunScene(Fixed("rosw -ts_rosw_type 2m", dt / 16, t_end)).nodes;
-  std::vector<double> errors;
+// Observed orders in dt of a fixed-step TS type: errors at the end of 2 ms (the rod coiling
+// from straight) at dt, dt/2, dt/4 against a run at dt/16.
+std::vector<double> ObservedOrders(const std::string &type, double dt) {
+  const double t_end = 2e-3;
+  const auto reference = RunScene(Fixed(type, dt / 16, t_end)).nodes;
+  std::vector<double> errors, orders;
   for (double step : {dt, dt / 2, dt / 4}) {
-    const Outcome out = RunScene(Fixed("rosw -ts_rosw_type 2m", step, t_end));
-    ASSERT_FALSE(out.stopped) << out.reason;
+    const Outcome out = RunScene(Fixed(type, step, t_end));
+    EXPECT_FALSE(out.stopped) << out.reason;
     errors.push_back(MaxPositionDifference(out.nodes, reference));
   }
   for (size_t i = 0; i + 1 < errors.size(); ++i) {
-    const double order = std::log2(errors[i] / errors[i + 1]);
-    std::printf("dt %.3g: error %.3e um, observed order %.2f\n", dt / (1 << i), errors[i], order);
-    EXPECT_GT(order, 1.7);
-    EXPECT_LT(order, 2.6);
+    orders.push_back(std::log2(errors[i] / errors[i + 1]));
+    std::printf("%s, dt %.3g: error %.3e um, observed order %.2f\n", type.c_str(),
+                dt / (1 << i), errors[i], orders.back());
+  }
+  return orders;
+}
+
+TEST(Convergence, SplitRosenbrockIsSecondOrderInDt) {
+  // The two-stage Rosenbrock-W type: second order, reduced to ~1.7 by the stiff modes (which
+  // stay in the stiff regime, |lambda| dt >> 1, at every dt here).
+  for (double order : ObservedOrders("rosw -ts_rosw_type 2m", 1e-5)) {
+    EXPECT_GT(order, 1.5);
+    EXPECT_LT(order, 2.5);
+  }
+  // Its one-stage sibling is first order.
+  for (double order : ObservedOrders("rosw -ts_rosw_type theta1", 1e-5)) {
+    EXPECT_GT(order, 0.8);
+    EXPECT_LT(order, 1.3);
   }
 }
 
