@@ -177,17 +177,24 @@ void IBCoupling::ComputeLoads(double t, std::vector<RodNodes> &nodes,
     nodes[r].X[0] = rod.motor_position;
     nodes[r].q[0] = rod.motor->Orientation(t);
   }
-  LawLoads(t, nodes, loads);
-}
-
-void IBCoupling::LawLoads(double t, const std::vector<RodNodes> &nodes,
-                          std::vector<RodLoads> &loads) {
   loads.resize(nodes.size());
   for (size_t r = 0; r < nodes.size(); ++r) {
     loads[r].Resize(nodes[r].size());
     loads[r].SetZero();
   }
   for (auto &law : laws_) law->AddLoads(*rods_, t, nodes, loads);
+}
+
+void IBCoupling::LawLoads(double t, const std::vector<RodNodes> &nodes,
+                          std::vector<RodLoads> &loads, std::vector<RodLoads> &between) {
+  for (auto *l : {&loads, &between}) {
+    l->resize(nodes.size());
+    for (size_t r = 0; r < nodes.size(); ++r) {
+      (*l)[r].Resize(nodes[r].size());
+      (*l)[r].SetZero();
+    }
+  }
+  for (auto &law : laws_) law->AddLoads(*rods_, t, nodes, law->BetweenRods() ? between : loads);
 }
 
 void IBCoupling::CrossRodJacobian(double t, const std::vector<RodNodes> &nodes,

@@ -79,8 +79,10 @@ public:
 
   // Loads of every registered law at time t (motor nodes set from their motors first).
   void ComputeLoads(double t, std::vector<RodNodes> &nodes, std::vector<RodLoads> &loads);
-  // The same for the nodes as they are (the motor nodes too).
-  void LawLoads(double t, const std::vector<RodNodes> &nodes, std::vector<RodLoads> &loads);
+  // The same for the nodes as they are (the motor nodes too), the loads of the laws that act
+  // BetweenRods in `between` and the others in `loads`.
+  void LawLoads(double t, const std::vector<RodNodes> &nodes, std::vector<RodLoads> &loads,
+                std::vector<RodLoads> &between);
   // The blocks of every law's AddCrossRodJacobian (blocks is overwritten).
   void CrossRodJacobian(double t, const std::vector<RodNodes> &nodes,
                         std::vector<CrossRodBlock> &blocks);

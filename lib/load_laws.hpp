@@ -19,6 +19,10 @@ public:
   // Adds this law's loads at time t to `loads` (one RodLoads per rod, sized like `nodes`).
   virtual void AddLoads(const RodSet &rods, double t, const std::vector<RodNodes> &nodes,
                         std::vector<RodLoads> &loads) = 0;
+  // Whether the law's loads act between nodes of different rods closer than a kernel width,
+  // in equal and opposite pairs: the fluid then carries both nodes alike, and only the slip
+  // separates them (the local part of the implicit split moves them by the slip alone).
+  virtual bool BetweenRods() const { return false; }
   // Appends d f_k/d X_l for node pairs on different rods (node indices over all rods in
   // order), for a law whose forces couple rods: the part of its Jacobian that the within-rod
   // Jacobian of the implicit split misses (simulation.hpp). Laws within a rod add nothing.
@@ -39,6 +43,7 @@ class RepulsionLoadLaw final : public LoadLaw {
 public:
   explicit RepulsionLoadLaw(const RepulsionParams &params) : params_(params) {}
   const char *Name() const override { return "repulsion"; }
+  bool BetweenRods() const override { return true; }
   void AddLoads(const RodSet &rods, double t, const std::vector<RodNodes> &nodes,
                 std::vector<RodLoads> &loads) override;
   void AddCrossRodJacobian(const RodSet &rods, double t, const std::vector<RodNodes> &nodes,

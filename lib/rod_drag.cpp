@@ -99,7 +99,8 @@ PetscErrorCode LocalDragRHS(const RodSet &rods, const LocalDrag &drag, PetscReal
 
 PetscErrorCode LocalDragRates(const RodSet &rods, const LocalDrag &drag, PetscReal t,
                               const std::vector<RodNodes> &nodes,
-                              const std::vector<RodLoads> &loads, Vec Ydot) {
+                              const std::vector<RodLoads> &loads, Vec Ydot,
+                              const std::vector<RodLoads> *slip_only) {
   PetscFunctionBeginUser;
   std::vector<RodNodes> rates(nodes.size());
   for (std::size_t r = 0; r < nodes.size(); ++r) {
@@ -116,6 +117,7 @@ PetscErrorCode LocalDragRates(const RodSet &rods, const LocalDrag &drag, PetscRe
         const Eigen::Vector3d n_slip = drag.axial_rotation ? Eigen::Vector3d(n.dot(D3) * D3) : n;
         omega = n_slip / (drag.zeta_r * p.ds) + drag.mobility_r * n;
         V = loads[r].f[k] * (1 / (drag.zeta_t * p.ds) + drag.mobility_t);
+        if (slip_only) V += (*slip_only)[r].f[k] / (drag.zeta_t * p.ds);
       }
       rates[r].X[k] = V;
       const Eigen::Vector4d qdot = QuaternionRate(omega, nodes[r].q[k]);

@@ -37,10 +37,12 @@ PetscErrorCode LocalDragFromOptions(MPI_Comm comm, LocalDrag &drag);
 PetscErrorCode LocalDragRHS(const RodSet &rods, const LocalDrag &drag, PetscReal t, Vec Y,
                             Vec Ydot);
 // Ydot from given loads of every node of `nodes` (the mapping of the file comment, with the
-// motor nodes following their motors).
+// motor nodes following their motors). The forces of `slip_only`, if given, add
+// f_k / (zeta_t ds) to dX_k/dt (no mobility_t).
 PetscErrorCode LocalDragRates(const RodSet &rods, const LocalDrag &drag, PetscReal t,
                               const std::vector<RodNodes> &nodes,
-                              const std::vector<RodLoads> &loads, Vec Ydot);
+                              const std::vector<RodLoads> &loads, Vec Ydot,
+                              const std::vector<RodLoads> *slip_only = nullptr);
 
 // What a TS needs for the drag model; it must outlive the TS it is set on.
 struct LocalDragProblem {

@@ -358,8 +358,8 @@ PetscErrorCode Simulation::RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void
   PetscFunctionReturn(0);
 }
 
-// L(t, Y): the loads of every law of the coupling (elastic, repulsion) through the local
-// mobility; with no fluid, the drag model. The motor nodes are taken from Y, not from their
+// L(t, Y): the loads of every law of the coupling through the local mobility, those between
+// rods (repulsion) through the slip alone; with no fluid, the drag model. The motor nodes are taken from Y, not from their
 // motors at t, so that L depends on t only through the motor rate (the Rosenbrock types
 // assume that the implicit part depends on t weakly; they lose an order otherwise).
 PetscErrorCode Simulation::LocalRate(void *ctx, PetscReal t, Vec Y, Vec L) {
@@ -369,8 +369,9 @@ PetscErrorCode Simulation::LocalRate(void *ctx, PetscReal t, Vec Y, Vec L) {
     PetscCall(LocalDragRHS(sim->rods_, sim->drag_, t, Y, L));
   } else {
     PetscCall(RodStateGetNodes(sim->rods_, Y, sim->local_nodes_));
-    sim->coupling_.LawLoads(t, sim->local_nodes_, sim->local_loads_);
-    PetscCall(LocalDragRates(sim->rods_, sim->drag_, t, sim->local_nodes_, sim->local_loads_, L));
+    sim->coupling_.LawLoads(t, sim->local_nodes_, sim->local_loads_, sim->between_loads_);
+    PetscCall(LocalDragRates(sim->rods_, sim->drag_, t, sim->local_nodes_, sim->local_loads_, L,
+                             &sim->between_loads_));
   }
   PetscFunctionReturn(0);
 }
@@ -394,7 +395,8 @@ PetscErrorCode Simulation::IJacobian(TS, PetscReal t, Vec Y, Vec, PetscReal shif
   PetscCall(MatAXPY(B, -1, J, SUBSET_NONZERO_PATTERN));
   PetscCall(MatShift(B, shift));
   if (sim->params_.model == FLUID_MODEL_STOKES) {
-    // - d L_X/d X for nodes on different rods: mobility of the row's node times d f/d X.
+    // - d L_X/d X for nodes on different rods: the slip mobility of the row's node (loads
+    // between rods move by the slip alone) times d f/d X.
     const RodSet &rods = sim->rods_;
     std::vector<CrossRodBlock> &blocks = sim->cross_blocks_;
     PetscCall(RodStateGetNodes(rods, Y, sim->local_nodes_));
@@ -403,7 +405,7 @@ PetscErrorCode Simulation::IJacobian(TS, PetscReal t, Vec Y, Vec, PetscReal shif
       size_t r = 0;
       while (r + 1 < rods.rods.size() && rods.offset[r + 1] <= b.k) ++r;
       if (b.k == rods.offset[r]) continue; // a motor node does not move
-      const PetscReal mobility = 1 / (sim->drag_.zeta_t * rods.rods[r].ds) + sim->drag_.mobility_t;
+      const PetscReal mobility = 1 / (sim->drag_.zeta_t * rods.rods[r].ds);
       const Eigen::Matrix<PetscScalar, 3, 3, Eigen::RowMajor> value = -mobility * b.dfdx;
       PetscInt rows[3], cols[3];
       for (int c = 0; c < 3; ++c) rows[c] = kRodNodeDof * b.k + c, cols[c] = kRodNodeDof * b.l + c;

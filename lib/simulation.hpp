@@ -107,7 +107,7 @@ private:
   bool split_ = false;            // G = (G - L) explicit + L implicit
   Vec local_rate_ = nullptr;      // L(t, Y), scratch
   std::vector<RodNodes> local_nodes_;
-  std::vector<RodLoads> local_loads_;
+  std::vector<RodLoads> local_loads_, between_loads_;
   std::vector<CrossRodBlock> cross_blocks_;
   Mat jacobian_ = nullptr; // shift I - dL/dY, with the blocks between rods
   TS ts_ = nullptr;

@@ -222,7 +222,15 @@ PetscErrorCode Simulation::ReadCheckpoint(const std::string &path) {
   PetscCall(PetscViewerDestroy(&viewer));
   PetscCall(TSSetTime(ts_, t));
   PetscCall(TSSetStepNumber(ts_, step));
-  PetscCall(TSSetTimeStep(ts_, dt));
+  // An adaptive step continues from the controller's last step; a fixed one is -ts_dt, so a
+  // run stopped as unstable can continue from its last good state with a smaller step.
+  TSAdapt adapt;
+  TSAdaptType adapt_type;
+  PetscBool fixed;
+  PetscCall(TSGetAdapt(ts_, &adapt));
+  PetscCall(TSAdaptGetType(adapt, &adapt_type));
+  PetscCall(PetscStrcmp(adapt_type, TSADAPTNONE, &fixed));
+  if (!fixed) PetscCall(TSSetTimeStep(ts_, dt));
   PetscFunctionReturn(0);
 }
 

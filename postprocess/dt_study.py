@@ -16,6 +16,7 @@ to the first word ('euler@2e-6' is -ts_type euler -ts_dt 2e-6), and the step is 
 """
 import argparse
 import csv
+import re
 import subprocess
 import sys
 import tempfile
@@ -42,9 +43,10 @@ def run_case(flagella, options, case, t_end, window):
         with open(f"{out}/rods.csv") as f:
             rows = [r for r in csv.DictReader(f) if r["rod"] == "0"]
     steps = int(rows[-1]["step"])  # the TS step number of the last output
-    if run.returncode == 2:
+    if run.returncode == 2:  # stopped: "... at step N, t = T s: ..." or "the step from t = T s"
+        stop = re.search(r"t = ([0-9.eE+-]+) s", run.stdout)
         return {"case": case, "stable": False, "wall": wall, "steps": steps,
-                "t_stop": float(rows[-1]["time"])}
+                "t_stop": float(stop.group(1)) if stop else float("nan")}
     last = [r for r in rows if float(r["time"]) >= t_end - window - 1e-12]
     means = {q: sum(float(r[q]) for r in last) / len(last) for q in QUANTITIES}
     max_strain = max(max(float(r["max_stretch"]), float(r["max_shear"])) for r in last)
@@ -84,7 +86,7 @@ def main():
         r = run_case(args.flagella, options, case, args.time, args.window)
         results.append(r)
         if not r["stable"]:
-            print(f"| {case} | {r['steps']} | {r['wall']:.1f} | unstable at t = {r['t_stop']:.3g} s "
+            print(f"| {case} | {r['steps']} | {r['wall']:.1f} | stopped at t = {r['t_stop']:.3g} s "
                   f"| | | | | | | | |", flush=True)
             continue
         ref = results[0]

@@ -87,6 +87,67 @@ TEST(StabilityLimit, FailedNewtonSolveStopsWithMessage) {
   EXPECT_FALSE(jfnk.stopped) << jfnk.reason;
 }
 
+TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
+  // Two straight rods 0.03 um apart (repulsion range 0.04 um): every node is in contact. The
+  // Jacobian of F = Ydot - L(Y) applied to a perturbation of rod 1 only must match centred
+  // differences of F also in the rows of rod 0, which see rod 1 through the analytic blocks
+  // between rods alone.
+  char tmpl[] = "/tmp/flagella_implicit_XXXXXX";
+  const std::string dir = mkdtemp(tmpl);
+  PetscOptionsClear(nullptr);
+  PetscOptionsInsertString(
+      nullptr, (kScene + " -rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.03,5,2 "
+                         "-ts_type rosw -ts_dt 1e-5 -ts_max_time 1e-5 -output_dir " + dir)
+                   .c_str());
+  Simulation sim;
+  ASSERT_EQ(sim.Setup(PETSC_COMM_SELF), 0);
+  TS ts = sim.Stepper();
+  ASSERT_EQ(TSSetSolution(ts, sim.State()), 0);
+  ASSERT_EQ(TSSetUp(ts), 0);
+  const PetscInt rod1 = kRodNodeDof * sim.Rods().offset[1], n = kRodNodeDof * sim.Rods().NumNodes();
+  Vec Y = sim.State(), Ydot, V, Yp, Ym, Fp, Fm, JV;
+  VecDuplicate(Y, &Ydot), VecDuplicate(Y, &V), VecDuplicate(Y, &Yp), VecDuplicate(Y, &Ym);
+  VecDuplicate(Y, &Fp), VecDuplicate(Y, &Fm), VecDuplicate(Y, &JV);
+  VecZeroEntries(Ydot);
+  // A smooth perturbation of rod 1's positions (node k moves by (sin, cos, 0) of 0.3 k).
+  PetscScalar *v;
+  VecZeroEntries(V);
+  VecGetArray(V, &v);
+  for (PetscInt i = rod1; i < n; i += kRodNodeDof) {
+    const double k = (i - rod1) / kRodNodeDof;
+    v[i] = std::sin(0.3 * k), v[i + 1] = std::cos(0.3 * k);
+  }
+  VecRestoreArray(V, &v);
+  const double eps = 1e-7, shift = 1e5, t = 0;
+  VecWAXPY(Yp, eps, V, Y), VecWAXPY(Ym, -eps, V, Y);
+  ASSERT_EQ(TSComputeIFunction(ts, t, Yp, Ydot, Fp, PETSC_TRUE), 0);
+  ASSERT_EQ(TSComputeIFunction(ts, t, Ym, Ydot, Fm, PETSC_TRUE), 0);
+  VecAXPY(Fp, -1, Fm), VecScale(Fp, 1 / (2 * eps)); // dF/dY V
+  Mat A, B;
+  ASSERT_EQ(TSGetIJacobian(ts, &A, &B, nullptr, nullptr), 0);
+  ASSERT_EQ(TSComputeIJacobian(ts, t, Y, Ydot, shift, A, B, PETSC_TRUE), 0);
+  MatMult(B, V, JV);
+  VecAXPY(JV, -shift, V); // (shift I - dL/dY) V - shift V = dF/dY V
+  const PetscScalar *fd, *jv;
+  VecGetArrayRead(Fp, &fd), VecGetArrayRead(JV, &jv);
+  double rod0_fd = 0, rod0_err = 0, all_fd = 0, all_err = 0;
+  for (PetscInt i = 0; i < n; ++i) {
+    const double e = std::abs(fd[i] - jv[i]), m = std::abs(fd[i]);
+    all_fd = std::max(all_fd, m), all_err = std::max(all_err, e);
+    if (i < rod1) rod0_fd = std::max(rod0_fd, m), rod0_err = std::max(rod0_err, e);
+  }
+  VecRestoreArrayRead(Fp, &fd), VecRestoreArrayRead(JV, &jv);
+  std::printf("rows of rod 0: |dF/dY V| %.3e, error %.3e; all rows: %.3e, error %.3e\n",
+              rod0_fd, rod0_err, all_fd, all_err);
+  EXPECT_GT(rod0_fd, 1e-3 * all_fd); // rod 0 does feel rod 1
+  EXPECT_LT(rod0_err, 1e-5 * rod0_fd);
+  EXPECT_LT(all_err, 1e-5 * all_fd);
+  for (Vec *w : {&Ydot, &V, &Yp, &Ym, &Fp, &Fm, &JV}) VecDestroy(w);
+  sim.Destroy();
+  PetscOptionsClear(nullptr);
+  std::filesystem::remove_all(dir);
+}
+
 // Observed orders in dt of a fixed-step TS type: errors at the end of 2 ms (the rod coiling
 // from straight) at dt, dt/2, dt/4 against a run at dt/16.
 std::vector<double> ObservedOrders(const std::string &type, double dt) {

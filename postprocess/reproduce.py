@@ -1,0 +1,198 @@
+#!/usr/bin/python3
+"""Runs the paper's experiments at one resolution and decides every outcome with one criterion.
+
+Cases (scenes of options/): single left-handed flagellum CCW and CW; the seven pairs of
+Sec. III B; LL CCW at 100 Hz against 100 + df Hz for df in --lifetime-df (Fig. 4 and the
+lifetime law). Each run uses the split Rosenbrock scheme unless --scheme says otherwise, and
+the repulsion range max(D_paper, ds) (--repulsion-distance): at the paper's 128^3 that is the
+paper's D = 0.04 um; on coarser grids a shorter range lets the rods pass between each other's
+nodes (ds = h/2 > D).
+
+Bundling criterion (pairs), evaluated at every output of pairs.csv:
+    bundled(t)  <=>  distal separation < --bundle-separation (default 1.0 um, 0.64 of the
+                     motors' spacing)  and  |linking number| > --bundle-linking (default 0.5)
+The outcome is "bundle" if bundled(t) holds at >= 90 % of the outputs of the last
+--final-window seconds, "transient bundle" if it held for at least --min-lifetime seconds
+in a row earlier but not at the end, and "no bundle" otherwise. The lifetime of a transient
+bundle is the length of its longest bundled stretch.
+
+    /usr/bin/python3 postprocess/reproduce.py --grid 32 --out out/reproduce [--jobs 2]
+        [--cases pair_ll_ccw_ccw,single_ccw] [--dt 2e-5] [--time 0.5] [--dry-run]
+
+Writes out/<grid>/<case>/ (the runs' output), out/summary_<grid>.csv and prints a Markdown
+table. A case whose run already finished (summary.json present) is not rerun.
+"""
+import argparse
+import concurrent.futures
+import csv
+import json
+import os
+import subprocess
+import sys
+import time
+
+PAIRS = {  # case: (scene, paper's outcome)
+    "pair_ll_ccw_ccw": ("pair_ll_ccw_ccw.opts", "bundle"),
+    "pair_ll_ccw_cw": ("pair_ll_ccw_cw.opts", "no bundle"),
+    "pair_ll_cw_cw": ("pair_ll_cw_cw.opts", "no bundle"),
+    "pair_rr_cw_cw": ("pair_rr_cw_cw.opts", "bundle"),
+    "pair_lr_ccw_ccw": ("pair_lr_ccw_ccw.opts", "no bundle"),
+    "pair_lr_ccw_cw": ("pair_lr_ccw_cw.opts", "no bundle"),
+    "pair_lr_cw_cw": ("pair_lr_cw_cw.opts", "no bundle"),
+}
+SINGLES = {
+    "single_ccw": ("single_ccw.opts", "wave away from the motor"),
+    "single_cw": ("single_cw.opts", "wave toward the motor"),
+}
+
+
+def cases(args):
+    table = {}
+    for name, (scene, paper) in SINGLES.items():
+        table[name] = {"scene": scene, "paper": paper, "extra": [], "time": args.single_time}
+    for name, (scene, paper) in PAIRS.items():
+        table[name] = {"scene": scene, "paper": paper, "extra": [], "time": args.time}
+    for df in args.lifetime_df:
+        name = f"pair_ll_ccw_100_{100 + df:g}"
+        table[name] = {"scene": "pair_ll_ccw_100_102.opts", "extra":
+                       ["-rod1_motor_frequency", f"{100 + df:g}"],
+                       "paper": "transient bundle", "time": args.lifetime_time, "df": df}
+    if args.cases:
+        wanted = args.cases.split(",")
+        unknown = [c for c in wanted if c not in table]
+        if unknown:
+            sys.exit(f"reproduce: unknown case(s) {', '.join(unknown)}; known: {', '.join(table)}")
+        table = {c: table[c] for c in wanted}
+    return table
+
+
+def read_csv(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def bundling(pairs, args):
+    t = [float(r["time"]) for r in pairs]
+    on = [float(r["distal_separation"]) < args.bundle_separation
+          and abs(float(r["linking_number"])) > args.bundle_linking for r in pairs]
+    longest, start, first = 0.0, None, None
+    for ti, b in zip(t + [float("inf")], on + [False]):
+        if b and start is None:
+            start = ti
+            first = ti if first is None else first
+        if not b and start is not None:
+            longest = max(longest, min(ti, t[-1]) - start)
+            start = None
+    last = [b for ti, b in zip(t, on) if ti >= t[-1] - args.final_window]
+    if last and sum(last) >= 0.9 * len(last):
+        outcome = "bundle"
+    elif longest >= args.min_lifetime:
+        outcome = "transient bundle"
+    else:
+        outcome = "no bundle"
+    final = [r for r in pairs if float(r["time"]) >= t[-1] - args.final_window]
+    return {"outcome": outcome, "first_bundled": first, "longest_bundled": longest,
+            "final_separation": sum(float(r["distal_separation"]) for r in final) / len(final),
+            "final_linking": sum(float(r["linking_number"]) for r in final) / len(final),
+            "final_fraction_bundled": sum(last) / max(len(last), 1)}
+
+
+def single(rods, args):
+    t_end = float(rods[-1]["time"])
+    last = [r for r in rods if float(r["time"]) >= t_end - args.single_window]
+    mean = lambda q: sum(float(r[q]) for r in last) / len(last)
+    wave = mean("wave_speed")
+    return {"outcome": "wave away from the motor" if wave > 0 else "wave toward the motor",
+            "wave_speed": wave, "helix_radius": mean("helix_radius"),
+            "helix_pitch": mean("helix_pitch"), "motor_torque": mean("motor_torque")}
+
+
+def run(name, case, args):
+    out = os.path.join(args.out, str(args.grid), name)
+    summary = os.path.join(out, "summary.json")
+    if os.path.exists(summary):
+        with open(summary) as f:
+            return json.load(f)
+    h = 10.0 / args.grid
+    command = [args.flagella, "-options_file", f"options/{case['scene']}", *case["extra"],
+               "-grid_n", str(args.grid), "-ts_type", *args.scheme.split(),
+               "-ts_adapt_type", "none", "-ts_dt", repr(args.dt),
+               "-ts_max_time", repr(case["time"]), "-output_interval", repr(args.output_interval),
+               "-max_strain", repr(args.max_strain), "-checkpoint_interval", "0.05",
+               "-output_dir", out]
+    if name.startswith("pair"):
+        command += ["-ib_repulsion_distance", repr(args.repulsion_distance or max(0.04, h / 2))]
+    if args.dry_run:
+        print(" ".join(command))
+        return None
+    start = time.time()
+    with open(os.path.join(args.out, f"{args.grid}_{name}.log"), "w") as log:
+        status = subprocess.run(command, stdout=log, stderr=subprocess.STDOUT).returncode
+    wall = time.time() - start
+    if status not in (0, 2):
+        sys.exit(f"reproduce: {name} failed (exit {status}); see {args.out}/{args.grid}_{name}.log")
+    rods = read_csv(os.path.join(out, "rods.csv"))
+    result = {"case": name, "paper": case["paper"], "grid": args.grid, "dt": args.dt,
+              "scheme": args.scheme, "wall": wall, "t_end": float(rods[-1]["time"]),
+              "stopped": status == 2, "command": " ".join(command), "df": case.get("df")}
+    result.update(bundling(read_csv(os.path.join(out, "pairs.csv")), args)
+                  if name.startswith("pair") else single(rods, args))
+    result["max_strain"] = max(max(float(r["max_stretch"]), float(r["max_shear"])) for r in rods)
+    with open(summary, "w") as f:
+        json.dump(result, f, indent=1)
+    return result
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--flagella", default="build/app/flagella")
+    parser.add_argument("--grid", type=int, default=32)
+    parser.add_argument("--scheme", default="rosw -ts_rosw_type 2m")
+    parser.add_argument("--dt", type=float, default=2e-5)
+    parser.add_argument("--time", type=float, default=0.5, help="simulated time of a pair (s)")
+    parser.add_argument("--single-time", type=float, default=0.1)
+    parser.add_argument("--lifetime-time", type=float, default=1.0)
+    parser.add_argument("--lifetime-df", type=float, nargs="*", default=[2, 4, 8])
+    parser.add_argument("--output-interval", type=float, default=1e-3)
+    parser.add_argument("--max-strain", type=float, default=0.05)
+    parser.add_argument("--repulsion-distance", type=float, default=None)
+    parser.add_argument("--bundle-separation", type=float, default=1.0)
+    parser.add_argument("--bundle-linking", type=float, default=0.5)
+    parser.add_argument("--final-window", type=float, default=0.1)
+    parser.add_argument("--single-window", type=float, default=0.02)
+    parser.add_argument("--min-lifetime", type=float, default=0.02)
+    parser.add_argument("--cases", help="comma-separated subset of the cases")
+    parser.add_argument("--out", default="out/reproduce")
+    parser.add_argument("--jobs", type=int, default=1, help="runs at a time (one rank each)")
+    parser.add_argument("--dry-run", action="store_true", help="print the commands only")
+    args = parser.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    table = cases(args)
+    with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+        futures = {name: pool.submit(run, name, case, args) for name, case in table.items()}
+        results = [futures[name].result() for name in table]
+    if args.dry_run:
+        return
+    print(f"| case | paper | ours | grid | dt (s) | simulated (s) | wall (s) | criterion values |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in results:
+        if r["case"].startswith("pair"):
+            values = (f"final separation {r['final_separation']:.2f} um, linking "
+                      f"{r['final_linking']:.2f}, bundled {100 * r['final_fraction_bundled']:.0f} % "
+                      f"of the last {args.final_window:g} s, longest bundled "
+                      f"{r['longest_bundled']:.3f} s")
+        else:
+            values = (f"wave {r['wave_speed']:.0f} um/s, radius {r['helix_radius']:.3f} um, "
+                      f"pitch {r['helix_pitch']:.2f} um, torque {r['motor_torque']:.2e}")
+        stopped = f" (stopped: strain above {args.max_strain:g})" if r["stopped"] else ""
+        print(f"| {r['case']} | {r['paper']} | {r['outcome']}{stopped} | {r['grid']}^3 | "
+              f"{r['dt']:g} | {r['t_end']:.3f} | {r['wall']:.0f} | {values} |")
+    keys = sorted({k for r in results for k in r})
+    with open(os.path.join(args.out, f"summary_{args.grid}.csv"), "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=keys)
+        writer.writeheader()
+        writer.writerows(results)
+
+
+if __name__ == "__main__":
+    main()
