@@ -18,6 +18,7 @@ public:
   }
   PetscErrorCode Velocity(Vec f, PetscReal, Vec u) override { return solver_.Solve(f, u, p_); }
   Vec Pressure() const override { return p_; }
+  PetscErrorCode ResetInitialGuess() override { return solver_.ResetInitialGuess(); }
   PetscErrorCode Destroy() override {
     PetscFunctionBeginUser;
     PetscCall(solver_.Destroy());
@@ -272,10 +273,13 @@ PetscErrorCode IBCoupling::LocalMobility(PetscReal ds, PetscReal *m_t, PetscReal
           (torque ? n : f).back()[c] = 1;
         }
         PetscCall(transfer_.SpreadMeanFree(X, f, n, fb_));
+        // Each load is unrelated to the last: a warm start from it can be worse than zero.
+        PetscCall(fluid_->ResetInitialGuess());
         PetscCall(fluid_->Velocity(fb_, 0, u_));
         PetscCall(transfer_.Interpolate(u_, X, U_, W_));
         (torque ? *m_r : *m_t) += (torque ? W_ : U_)[J][c] / (3 * offsets.size());
       }
+  PetscCall(fluid_->ResetInitialGuess());
   PetscFunctionReturn(0);
 }
 

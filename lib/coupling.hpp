@@ -36,6 +36,8 @@ public:
   // The velocity the model carries from step to step (Navier-Stokes), or null (Stokes).
   virtual Vec StateVelocity() const { return nullptr; }
   virtual Vec Pressure() const { return nullptr; }
+  // Forget the warm start of iterative solves (for a solve unrelated to the previous one).
+  virtual PetscErrorCode ResetInitialGuess() { return 0; }
   virtual PetscErrorCode Destroy() = 0;
 };
 

@@ -3,7 +3,8 @@
 
 Cases (scenes of options/): single left-handed flagellum CCW and CW; the seven pairs of
 Sec. III B; LL CCW at 100 Hz against 100 + df Hz for df in --lifetime-df (Fig. 4 and the
-lifetime law). Each run uses the split Rosenbrock scheme unless --scheme says otherwise, and
+lifetime law). Each run uses the split Rosenbrock scheme with adaptive steps unless --scheme
+and --adapt say otherwise, and
 the repulsion range max(D_paper, ds) (--repulsion-distance): at the paper's 128^3 that is the
 paper's D = 0.04 um; on coarser grids a shorter range lets the rods pass between each other's
 nodes (ds = h/2 > D).
@@ -20,7 +21,8 @@ bundle is the length of its longest bundled stretch.
         [--cases pair_ll_ccw_ccw,single_ccw] [--dt 2e-5] [--time 0.5] [--dry-run]
 
 Writes out/<grid>/<case>/ (the runs' output), out/summary_<grid>.csv and prints a Markdown
-table. A case whose run already finished (summary.json present) is not rerun.
+table (CPU time of each run: with --jobs > 1 the runs share the cores, so wall time says
+little). A case whose run already finished (summary.json present) is not rerun.
 """
 import argparse
 import concurrent.futures
@@ -116,7 +118,9 @@ def run(name, case, args):
     h = 10.0 / args.grid
     command = [args.flagella, "-options_file", f"options/{case['scene']}", *case["extra"],
                "-grid_n", str(args.grid), "-ts_type", *args.scheme.split(),
-               "-ts_adapt_type", "none", "-ts_dt", repr(args.dt),
+               *(["-ts_adapt_type", "basic", "-ts_rtol", repr(args.adapt), "-ts_atol",
+                  repr(args.adapt)] if args.adapt else ["-ts_adapt_type", "none"]),
+               "-ts_dt", repr(args.dt),
                "-ts_max_time", repr(case["time"]), "-output_interval", repr(args.output_interval),
                "-max_strain", repr(args.max_strain), "-checkpoint_interval", "0.05",
                "-output_dir", out]
@@ -127,13 +131,18 @@ def run(name, case, args):
         return None
     start = time.time()
     with open(os.path.join(args.out, f"{args.grid}_{name}.log"), "w") as log:
-        status = subprocess.run(command, stdout=log, stderr=subprocess.STDOUT).returncode
+        child = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT)
+        _, wait_status, usage = os.wait4(child.pid, 0)
+    status = os.waitstatus_to_exitcode(wait_status)
     wall = time.time() - start
+    cpu = usage.ru_utime + usage.ru_stime  # the run's own CPU time, whatever else runs
     if status not in (0, 2):
         sys.exit(f"reproduce: {name} failed (exit {status}); see {args.out}/{args.grid}_{name}.log")
     rods = read_csv(os.path.join(out, "rods.csv"))
+    steps = int(rods[-1]["step"])
     result = {"case": name, "paper": case["paper"], "grid": args.grid, "dt": args.dt,
-              "scheme": args.scheme, "wall": wall, "t_end": float(rods[-1]["time"]),
+              "steps": steps, "mean_dt": float(rods[-1]["time"]) / max(steps, 1),
+              "scheme": args.scheme, "wall": wall, "cpu": cpu, "t_end": float(rods[-1]["time"]),
               "stopped": status == 2, "command": " ".join(command), "df": case.get("df")}
     result.update(bundling(read_csv(os.path.join(out, "pairs.csv")), args)
                   if name.startswith("pair") else single(rods, args))
@@ -148,7 +157,11 @@ def main():
     parser.add_argument("--flagella", default="build/app/flagella")
     parser.add_argument("--grid", type=int, default=32)
     parser.add_argument("--scheme", default="rosw -ts_rosw_type 2m")
-    parser.add_argument("--dt", type=float, default=2e-5)
+    parser.add_argument("--dt", type=float, default=2e-5, help="the (first) step (s)")
+    parser.add_argument("--adapt", type=float, default=1e-4, metavar="TOL",
+                        help="adaptive steps with -ts_rtol = -ts_atol = TOL; 0 for a fixed step "
+                             "(contacts between rods are stiffer than the split captures: a fixed "
+                             "step that suits one rod fails when a bundle forms)")
     parser.add_argument("--time", type=float, default=0.5, help="simulated time of a pair (s)")
     parser.add_argument("--single-time", type=float, default=0.1)
     parser.add_argument("--lifetime-time", type=float, default=1.0)
@@ -173,7 +186,7 @@ def main():
         results = [futures[name].result() for name in table]
     if args.dry_run:
         return
-    print(f"| case | paper | ours | grid | dt (s) | simulated (s) | wall (s) | criterion values |")
+    print(f"| case | paper | ours | grid | steps (mean dt, s) | simulated (s) | CPU (s) | criterion values |")
     print("|---|---|---|---|---|---|---|---|")
     for r in results:
         if r["case"].startswith("pair"):
@@ -186,7 +199,8 @@ def main():
                       f"pitch {r['helix_pitch']:.2f} um, torque {r['motor_torque']:.2e}")
         stopped = f" (stopped: strain above {args.max_strain:g})" if r["stopped"] else ""
         print(f"| {r['case']} | {r['paper']} | {r['outcome']}{stopped} | {r['grid']}^3 | "
-              f"{r['dt']:g} | {r['t_end']:.3f} | {r['wall']:.0f} | {values} |")
+              f"{r['steps']} ({r['mean_dt']:.2g}) | {r['t_end']:.3f} | {r.get('cpu', r['wall']):.0f} "
+              f"| {values} |")
     keys = sorted({k for r in results for k in r})
     with open(os.path.join(args.out, f"summary_{args.grid}.csv"), "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=keys)

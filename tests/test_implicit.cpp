@@ -87,6 +87,18 @@ TEST(StabilityLimit, FailedNewtonSolveStopsWithMessage) {
   EXPECT_FALSE(jfnk.stopped) << jfnk.reason;
 }
 
+TEST(SplitJacobian, KrylovPathMatchesFftPath) {
+  // The local mobility is measured by solves of unrelated loads (a warm start from the last
+  // one once made the Krylov solve diverge), then the split steps as on the FFT path.
+  const std::string split = Fixed("rosw -ts_rosw_type 2m", 5e-5, 1e-3);
+  const Outcome fft = RunScene(split);
+  const Outcome krylov = RunScene(split + " -fluid_solver krylov -pressure_ksp_rtol 1e-11 "
+                                          "-velocity_ksp_rtol 1e-11");
+  ASSERT_FALSE(fft.stopped) << fft.reason;
+  ASSERT_FALSE(krylov.stopped) << krylov.reason;
+  EXPECT_LT(MaxPositionDifference(fft.nodes, krylov.nodes), 1e-7);
+}
+
 TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   // Two straight rods 0.03 um apart (repulsion range 0.04 um): every node is in contact. The
   // Jacobian of F = Ydot - L(Y) applied to a perturbation of rod 1 only must match centred
