@@ -18,8 +18,10 @@ PetscErrorCode RHSFunction(TS, PetscReal t, Vec Y, Vec Ydot, void *ctx) {
 PetscErrorCode ColoringFunction(void *, Vec Y, Vec Ydot, void *ctx) {
   const LocalDragProblem *c = static_cast<const LocalDragProblem *>(ctx);
   PetscFunctionBeginUser;
-  if (c->function) PetscCall(c->function(c->context, c->t, Y, Ydot));
-  else PetscCall(LocalDragRHS(*c->rods, *c->drag, c->t, Y, Ydot));
+  if (c->function)
+    PetscCall(c->function(c->context, c->t, Y, Ydot));
+  else
+    PetscCall(LocalDragRHS(*c->rods, *c->drag, c->t, Y, Ydot));
   PetscFunctionReturn(0);
 }
 

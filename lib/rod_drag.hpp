@@ -23,8 +23,8 @@ struct LocalDrag {
   PetscReal zeta_t = 2e-4; // g/(um s)
   PetscReal zeta_r = 2e-4; // g um/s
   // The local part of the IB coupling (coupling.hpp) is this model with zeta = the slip drags,
-  // the rotational drag acting on the twist moment n.D3 only (eq. 23), and the velocity a point
-  // load gives its own point through the fluid added:
+  // the rotational drag acting on the twist moment n.D3 only (eq. 23), and the local mobility
+  // of the fluid (IBCoupling::LocalMobility) added:
   //   dX_k/dt = f_k (1/(zeta_t ds) + m_t),  omega_k = (n_k.D3) D3/(zeta_r ds) + m_r n_k.
   bool axial_rotation = false;
   PetscReal mobility_t = 0; // m_t (um/(g s))

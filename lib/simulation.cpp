@@ -227,9 +227,9 @@ PetscErrorCode Simulation::SetupFluid() {
 }
 
 // The local part L of the Stokes model's G: the rod's own loads through the slip law plus the
-// self-mobility of a point load (LocalDrag). It holds the stiff modes (stretch, shear and
-// bending at the node scale, which move a node against its own drag); the hydrodynamic
-// interaction between nodes is in G - L. Explicit types never use it.
+// local mobility of the fluid (IBCoupling::LocalMobility, LocalDrag). It holds the stiff modes
+// (stretch, shear and bending at the node scale, which move a node against its own drag); the
+// hydrodynamic interaction beyond the node scale is in G - L. Explicit types never use it.
 PetscErrorCode Simulation::SetupLocalMobility() {
   TSType type;
   PetscFunctionBeginUser;
@@ -344,8 +344,10 @@ PetscErrorCode Simulation::RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void
   auto *sim = static_cast<Simulation *>(ctx);
   PetscFunctionBeginUser;
   if (sim->params_.model == FLUID_MODEL_NONE) {
-    if (sim->split_) PetscCall(VecZeroEntries(Ydot)); // G is all implicit
-    else PetscCall(LocalDragRHS(sim->rods_, sim->drag_, t, Y, Ydot));
+    if (sim->split_)
+      PetscCall(VecZeroEntries(Ydot)); // G is all implicit
+    else
+      PetscCall(LocalDragRHS(sim->rods_, sim->drag_, t, Y, Ydot));
   } else {
     PetscReal dt;
     PetscCall(TSGetTimeStep(ts, &dt));
@@ -359,9 +361,10 @@ PetscErrorCode Simulation::RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void
 }
 
 // L(t, Y): the loads of every law of the coupling through the local mobility, those between
-// rods (repulsion) through the slip alone; with no fluid, the drag model. The motor nodes are taken from Y, not from their
-// motors at t, so that L depends on t only through the motor rate (the Rosenbrock types
-// assume that the implicit part depends on t weakly; they lose an order otherwise).
+// rods (repulsion) through the slip alone; with no fluid, the drag model. The motor nodes are taken
+// from Y, not from their motors at t, so that L depends on t only through the motor rate (the
+// Rosenbrock types assume that the implicit part depends on t weakly; they lose an order
+// otherwise).
 PetscErrorCode Simulation::LocalRate(void *ctx, PetscReal t, Vec Y, Vec L) {
   auto *sim = static_cast<Simulation *>(ctx);
   PetscFunctionBeginUser;

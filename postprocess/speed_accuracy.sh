@@ -6,17 +6,19 @@
 #
 #     bash postprocess/speed_accuracy.sh [OUT]        (OUT defaults to out/speed_accuracy)
 #
-# Writes OUT/<study>.md (a table per study) and OUT/<study>.csv. The reference of the grid
-# study is 128^3 on two ranks (about 15 minutes); the other studies vary one parameter at
-# 64^3 or 32^3 around the split Rosenbrock scheme at dt = 1e-5 s.
+# Writes OUT/<study>.md (a table per study) and OUT/<study>.csv; STUDIES="rod64 fluid32"
+# runs a subset. The reference of the grid study is 128^3 on two ranks (6000 steps); the
+# other studies vary one parameter at 64^3 or 32^3 around the split Rosenbrock scheme.
 set -euo pipefail
 out=${1:-out/speed_accuracy}
 simulated=${SIMULATED_TIME:-0.03} # s; a smaller value only checks that the study runs
+studies=${STUDIES:-grid rod64 fluid32} # a subset to run
 mkdir -p "$out"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 study() { # name reference-case case... -- scene options
   local name=$1
   shift
+  [[ " $studies " == *" $name "* ]] || return 0
   /usr/bin/python3 postprocess/dt_study.py --time "$simulated" --window "$(/usr/bin/python3 -c "print(min(0.01, $simulated / 3))")" --csv "$out/$name.csv" "$@" |
     tee "$out/$name.md"
 }

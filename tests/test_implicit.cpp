@@ -107,10 +107,12 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   char tmpl[] = "/tmp/flagella_implicit_XXXXXX";
   const std::string dir = mkdtemp(tmpl);
   PetscOptionsClear(nullptr);
-  PetscOptionsInsertString(
-      nullptr, (kScene + " -rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.03,5,2 "
-                         "-ts_type rosw -ts_dt 1e-5 -ts_max_time 1e-5 -output_dir " + dir)
-                   .c_str());
+  PetscOptionsInsertString(nullptr,
+                           (kScene +
+                            " -rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.03,5,2 "
+                            "-ts_type rosw -ts_dt 1e-5 -ts_max_time 1e-5 -output_dir " +
+                            dir)
+                               .c_str());
   Simulation sim;
   ASSERT_EQ(sim.Setup(PETSC_COMM_SELF), 0);
   TS ts = sim.Stepper();
@@ -149,8 +151,8 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
     if (i < rod1) rod0_fd = std::max(rod0_fd, m), rod0_err = std::max(rod0_err, e);
   }
   VecRestoreArrayRead(Fp, &fd), VecRestoreArrayRead(JV, &jv);
-  std::printf("rows of rod 0: |dF/dY V| %.3e, error %.3e; all rows: %.3e, error %.3e\n",
-              rod0_fd, rod0_err, all_fd, all_err);
+  std::printf("rows of rod 0: |dF/dY V| %.3e, error %.3e; all rows: %.3e, error %.3e\n", rod0_fd,
+              rod0_err, all_fd, all_err);
   EXPECT_GT(rod0_fd, 1e-3 * all_fd); // rod 0 does feel rod 1
   EXPECT_LT(rod0_err, 1e-5 * rod0_fd);
   EXPECT_LT(all_err, 1e-5 * all_fd);
@@ -173,8 +175,8 @@ std::vector<double> ObservedOrders(const std::string &type, double dt) {
   }
   for (size_t i = 0; i + 1 < errors.size(); ++i) {
     orders.push_back(std::log2(errors[i] / errors[i + 1]));
-    std::printf("%s, dt %.3g: error %.3e um, observed order %.2f\n", type.c_str(),
-                dt / (1 << i), errors[i], orders.back());
+    std::printf("%s, dt %.3g: error %.3e um, observed order %.2f\n", type.c_str(), dt / (1 << i),
+                errors[i], orders.back());
   }
   return orders;
 }
