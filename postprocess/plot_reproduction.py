@@ -4,7 +4,8 @@
     /usr/bin/python3 postprocess/plot_reproduction.py OUT GRID [GRID ...] [-o FILE.png]
         [--bundle-separation 1.0] [--bundle-linking 0.5]
 
-Reads OUT/<grid>/<case>/pairs.csv and summary.json for every case and grid. Left: the
+Reads OUT/<grid>/<case>/pairs.csv and summary.json (if the run has finished) for every case
+and grid. Left: the
 distal separation of each pair against time, one line per case (solid for the cases the
 paper says bundle, dashed for the others), with the threshold of the criterion. Middle: the
 linking number, with +- its threshold. Right: the lifetime of the transient bundles against
@@ -22,6 +23,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from reproduce import PAIRS  # noqa: E402  (the paper's outcome of each pair case)
+
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -34,11 +37,19 @@ def main():
     fig, (ax_sep, ax_lk, ax_life) = plt.subplots(1, 3, figsize=(16, 4.8))
     styles = {}
     for g_index, grid in enumerate(args.grids):
-        for path in sorted(glob.glob(os.path.join(args.out, str(grid), "pair_*", "summary.json"))):
+        for path in sorted(glob.glob(os.path.join(args.out, str(grid), "pair_*", "pairs.csv"))):
+            case = os.path.basename(os.path.dirname(path))
+            summary_path = os.path.join(os.path.dirname(path), "summary.json")
+            if os.path.exists(summary_path):
+                with open(summary_path) as f:
+                    summary = json.load(f)
+            else:  # a run in progress
+                summary = {"case": case, "outcome": "unfinished",
+                           "paper": PAIRS.get(case, (None, "transient bundle"))[1]}
             with open(path) as f:
-                summary = json.load(f)
-            with open(os.path.join(os.path.dirname(path), "pairs.csv")) as f:
                 rows = list(csv.DictReader(f))
+            if not rows:
+                continue
             t = np.array([float(r["time"]) for r in rows])
             sep = np.array([float(r["distal_separation"]) for r in rows])
             lk = np.array([float(r["linking_number"]) for r in rows])

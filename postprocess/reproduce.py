@@ -129,6 +129,10 @@ def run(name, case, args):
     if args.dry_run:
         print(" ".join(command))
         return None
+    if args.evaluate_only:  # whatever the run has written so far
+        if not os.path.exists(os.path.join(out, "rods.csv")):
+            return None
+        return evaluate(name, case, args, out, command, wall=None, cpu=None, stopped=None)
     start = time.time()
     with open(os.path.join(args.out, f"{args.grid}_{name}.log"), "w") as log:
         child = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT)
@@ -138,17 +142,23 @@ def run(name, case, args):
     cpu = usage.ru_utime + usage.ru_stime  # the run's own CPU time, whatever else runs
     if status not in (0, 2):
         sys.exit(f"reproduce: {name} failed (exit {status}); see {args.out}/{args.grid}_{name}.log")
+    result = evaluate(name, case, args, out, command, wall, cpu, status == 2)
+    with open(summary, "w") as f:
+        json.dump(result, f, indent=1)
+    return result
+
+
+def evaluate(name, case, args, out, command, wall, cpu, stopped):
     rods = read_csv(os.path.join(out, "rods.csv"))
     steps = int(rods[-1]["step"])
     result = {"case": name, "paper": case["paper"], "grid": args.grid, "dt": args.dt,
               "steps": steps, "mean_dt": float(rods[-1]["time"]) / max(steps, 1),
               "scheme": args.scheme, "wall": wall, "cpu": cpu, "t_end": float(rods[-1]["time"]),
-              "stopped": status == 2, "command": " ".join(command), "df": case.get("df")}
+              "stopped": stopped, "command": " ".join(command), "df": case.get("df"),
+              "finished": stopped is not None}
     result.update(bundling(read_csv(os.path.join(out, "pairs.csv")), args)
                   if name.startswith("pair") else single(rods, args))
     result["max_strain"] = max(max(float(r["max_stretch"]), float(r["max_shear"])) for r in rods)
-    with open(summary, "w") as f:
-        json.dump(result, f, indent=1)
     return result
 
 
@@ -178,6 +188,9 @@ def main():
     parser.add_argument("--out", default="out/reproduce")
     parser.add_argument("--jobs", type=int, default=1, help="runs at a time (one rank each)")
     parser.add_argument("--dry-run", action="store_true", help="print the commands only")
+    parser.add_argument("--evaluate-only", action="store_true",
+                        help="run nothing: evaluate what the runs in OUT have written so far "
+                             "(finished or not)")
     args = parser.parse_args()
     os.makedirs(args.out, exist_ok=True)
     table = cases(args)
@@ -186,6 +199,7 @@ def main():
         results = [futures[name].result() for name in table]
     if args.dry_run:
         return
+    results = [r for r in results if r]
     print(f"| case | paper | ours | grid | steps (mean dt, s) | simulated (s) | CPU (s) | criterion values |")
     print("|---|---|---|---|---|---|---|---|")
     for r in results:
@@ -198,11 +212,15 @@ def main():
             values = (f"wave {r['wave_speed']:.0f} um/s, radius {r['helix_radius']:.3f} um, "
                       f"pitch {r['helix_pitch']:.2f} um, torque {r['motor_torque']:.2e}")
         stopped = f" (stopped: strain above {args.max_strain:g})" if r["stopped"] else ""
+        if not r.get("finished", True):
+            stopped = f" (unfinished: to t = {r['t_end']:.3f} s of {table[r['case']]['time']:g})"
         print(f"| {r['case']} | {r['paper']} | {r['outcome']}{stopped} | {r['grid']}^3 | "
-              f"{r['steps']} ({r['mean_dt']:.2g}) | {r['t_end']:.3f} | {r.get('cpu', r['wall']):.0f} "
+              f"{r['steps']} ({r['mean_dt']:.2g}) | {r['t_end']:.3f} | "
+              f"{'-' if r.get('cpu') is None else format(r['cpu'], '.0f')} "
               f"| {values} |")
     keys = sorted({k for r in results for k in r})
-    with open(os.path.join(args.out, f"summary_{args.grid}.csv"), "w", newline="") as f:
+    name = f"summary_{args.grid}{'_partial' if args.evaluate_only else ''}.csv"
+    with open(os.path.join(args.out, name), "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=keys)
         writer.writeheader()
         writer.writerows(results)

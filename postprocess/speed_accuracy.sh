@@ -43,5 +43,5 @@ study rod64 --case "$imex@1e-5" --case "$imex -rod_ds 0.0390625@1e-5" \
 
 # Fluid model and solver path at 32^3 (reference: Stokes, FFT, explicit Euler at 1e-6 s).
 study fluid32 --case "euler@1e-6" --case "euler -fluid_model navier_stokes@1e-6" \
-  --case "euler -fluid_solver krylov@1e-6" --case "$imex -fluid_solver krylov@2e-5" \
+  --case "$imex -fluid_solver krylov@2e-5" \
   --case "$imex@2e-5" -- "${scene[@]}" -grid_n 32
