@@ -17,12 +17,19 @@ to the first word ('euler@2e-6' is -ts_type euler -ts_dt 2e-6), and the step is 
 import argparse
 import csv
 import re
+import resource
 import subprocess
 import sys
 import tempfile
 import time
 
 QUANTITIES = ("motor_torque", "helix_radius", "helix_pitch", "wave_speed")
+
+
+def children_cpu():
+    """CPU seconds of the finished child processes (and theirs: every rank of an mpiexec)."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def run_case(flagella, options, case, t_end, window):
@@ -32,11 +39,11 @@ def run_case(flagella, options, case, t_end, window):
     if "-ts_adapt_type" not in words:
         ts += ["-ts_adapt_type", "none"]  # implicit types default to adaptive steps
     with tempfile.TemporaryDirectory() as out:
-        start = time.time()
+        start, cpu = time.time(), children_cpu()
         run = subprocess.run([flagella, *options, *ts, "-ts_max_time", repr(t_end),
                               "-output_interval", repr(window / 10), "-output_dir", out],
                              capture_output=True, text=True)
-        wall = time.time() - start
+        wall, cpu = time.time() - start, children_cpu() - cpu
         if run.returncode not in (0, 2):
             sys.exit(f"dt_study: flagella failed on '{case}' (exit {run.returncode}):\n"
                      f"{run.stderr[-3000:]}")
@@ -45,12 +52,12 @@ def run_case(flagella, options, case, t_end, window):
     steps = int(rows[-1]["step"])  # the TS step number of the last output
     if run.returncode == 2:  # stopped: "... at step N, t = T s: ..." or "the step from t = T s"
         stop = re.search(r"t = ([0-9.eE+-]+) s", run.stdout)
-        return {"case": case, "stable": False, "wall": wall, "steps": steps,
+        return {"case": case, "stable": False, "wall": wall, "cpu": cpu, "steps": steps,
                 "t_stop": float(stop.group(1)) if stop else float("nan")}
     last = [r for r in rows if float(r["time"]) >= t_end - window - 1e-12]
     means = {q: sum(float(r[q]) for r in last) / len(last) for q in QUANTITIES}
     max_strain = max(max(float(r["max_stretch"]), float(r["max_shear"])) for r in last)
-    return {"case": case, "stable": True, "wall": wall, "steps": steps, **means,
+    return {"case": case, "stable": True, "wall": wall, "cpu": cpu, "steps": steps, **means,
             "max_strain": max_strain}
 
 
@@ -70,9 +77,9 @@ def main():
     args = parser.parse_args()
     options = [o for o in args.options if o != "--"]
     results = []
-    print("| scheme @ dt (s) | steps | wall (s) | torque (g um^2/s^2) | err | radius (um) | err "
+    print("| scheme @ dt (s) | steps | wall (s) | CPU (s) | torque (g um^2/s^2) | err | radius (um) | err "
           "| pitch (um) | err | wave (um/s) | err | max strain |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     if args.reference:
         with open(args.reference) as f:
             ref = next(csv.DictReader(f))
@@ -80,13 +87,15 @@ def main():
                for k, v in ref.items() if v != ""}
         results.append(ref)
         print(f"| {ref['case']} (from {args.reference}) | {int(ref['steps'])} | {ref['wall']:.1f} | "
+              f"{ref.get('cpu', float('nan')):.1f} | "
               + " | ".join(f"{ref[q]:.5g} | 0.00 %" for q in QUANTITIES)
               + f" | {ref['max_strain']:.2g} |", flush=True)
     for case in args.case:
         r = run_case(args.flagella, options, case, args.time, args.window)
         results.append(r)
         if not r["stable"]:
-            print(f"| {case} | {r['steps']} | {r['wall']:.1f} | stopped at t = {r['t_stop']:.3g} s "
+            print(f"| {case} | {r['steps']} | {r['wall']:.1f} | {r['cpu']:.1f} | "
+                  f"stopped at t = {r['t_stop']:.3g} s "
                   f"| | | | | | | | |", flush=True)
             continue
         ref = results[0]
@@ -95,7 +104,7 @@ def main():
             err = abs(r[q] - ref[q]) / abs(ref[q]) if ref["stable"] else float("nan")
             r[q + "_error"] = err
             cells.append(f"{r[q]:.5g} | {100 * err:.2f} %")
-        print(f"| {case} | {r['steps']} | {r['wall']:.1f} | {' | '.join(cells)} "
+        print(f"| {case} | {r['steps']} | {r['wall']:.1f} | {r['cpu']:.1f} | {' | '.join(cells)} "
               f"| {r['max_strain']:.2g} |", flush=True)
     if args.csv:
         keys = sorted({k for r in results for k in r})

@@ -22,11 +22,13 @@ bundle is the length of its longest bundled stretch.
 
 Writes out/<grid>/<case>/ (the runs' output), out/summary_<grid>.csv and prints a Markdown
 table (CPU time of each run: with --jobs > 1 the runs share the cores, so wall time says
-little). A case whose run already finished (summary.json present) is not rerun.
+little). A case whose run already finished (summary.json present) is not rerun; one that was
+interrupted continues from its latest checkpoint (-checkpoint_interval 0.05).
 """
 import argparse
 import concurrent.futures
 import csv
+import glob
 import json
 import os
 import subprocess
@@ -133,13 +135,27 @@ def run(name, case, args):
         if not os.path.exists(os.path.join(out, "rods.csv")):
             return None
         return evaluate(name, case, args, out, command, wall=None, cpu=None, stopped=None)
+    # An interrupted run continues from its latest checkpoint; the times of earlier segments
+    # (those that ended) are added, the work lost since an interruption's checkpoint is not.
+    checkpoints = sorted(glob.glob(os.path.join(out, "checkpoint_*.h5")),
+                         key=lambda c: int(c.rsplit("_", 1)[1].split(".")[0]))
+    segments_file = os.path.join(out, "segments.json")
+    segments = []
+    if checkpoints and os.path.exists(segments_file):
+        with open(segments_file) as f:
+            segments = json.load(f)
+    restart = ["-restart", checkpoints[-1]] if checkpoints else []
     start = time.time()
-    with open(os.path.join(args.out, f"{args.grid}_{name}.log"), "w") as log:
-        child = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT)
+    with open(os.path.join(args.out, f"{args.grid}_{name}.log"), "a" if restart else "w") as log:
+        child = subprocess.Popen(command + restart, stdout=log, stderr=subprocess.STDOUT)
         _, wait_status, usage = os.wait4(child.pid, 0)
     status = os.waitstatus_to_exitcode(wait_status)
-    wall = time.time() - start
-    cpu = usage.ru_utime + usage.ru_stime  # the run's own CPU time, whatever else runs
+    segments.append({"restart": restart[-1] if restart else None, "wall": time.time() - start,
+                     "cpu": usage.ru_utime + usage.ru_stime})  # the run's own CPU time
+    with open(segments_file, "w") as f:
+        json.dump(segments, f, indent=1)
+    wall = sum(s["wall"] for s in segments)
+    cpu = sum(s["cpu"] for s in segments)
     if status not in (0, 2):
         sys.exit(f"reproduce: {name} failed (exit {status}); see {args.out}/{args.grid}_{name}.log")
     result = evaluate(name, case, args, out, command, wall, cpu, status == 2)
