@@ -11,8 +11,9 @@
 // The reference is a bare periodic Stokes solve by FFT (StokesSolver, random zero-mean forcing)
 // on the same grid, timed before the scenes in the same run. Times are the maximum over ranks of
 // each rank's median. Each configuration sets only -fluid_solver and the -pressure_/-velocity_
-// pc_type; other options under those prefixes (e.g. -pressure_ksp_rtol) apply to every Krylov
-// row. The scenes write to -bench_output_dir (default /tmp/flagella_bench_ib_step).
+// pc_type (and for mg1, pfmg1, pfmg2 a Richardson iteration of that many multigrid cycles per
+// solve, as options/krylov_cycles.opts); other options under those prefixes (e.g.
+// -pressure_ksp_rtol) apply to every Krylov row. The scenes write to -bench_output_dir (default /tmp/flagella_bench_ib_step).
 #include "fluid.hpp"
 #include "load_laws.hpp"
 #include "simulation.hpp"
@@ -32,13 +33,15 @@ struct Config {
   const char *name;
   const char *solver; // -fluid_solver
   const char *pc;     // -pressure_/-velocity_pc_type, or null (FFT)
+  const char *cycles; // null: CG to its tolerance; "k": k multigrid cycles per solve (Richardson)
 };
 
 const Config configs[] = {
-    {"fft", "fft", nullptr},
-    {"cg+mg", "krylov", "mg"},
-    {"cg+pfmg", "krylov", "pfmg"},
+    {"fft", "fft", nullptr, nullptr},           {"cg+mg", "krylov", "mg", nullptr},
+    {"cg+pfmg", "krylov", "pfmg", nullptr},     {"mg1", "krylov", "mg", "1"},
+    {"pfmg1", "krylov", "pfmg", "1"},           {"pfmg2", "krylov", "pfmg", "2"},
 };
+const char *const config_names = "fft, cg+mg, cg+pfmg, mg1, pfmg1, pfmg2";
 
 enum StageIndex { LOADS, SPREAD, FLUID, INTERP, OUTPUT, NSTAGES };
 const char *const stage_names[NSTAGES] = {"Rod loads", "Spreading", "Fluid solve", "Interpolation",
@@ -169,9 +172,15 @@ PetscErrorCode RunScene(const Config &cfg, PetscInt warmup, PetscInt steps, Step
     PetscFunctionReturn(0);
   };
   PetscCall(set("-fluid_solver", cfg.solver));
-  if (cfg.pc) {
-    PetscCall(set("-pressure_pc_type", cfg.pc));
-    PetscCall(set("-velocity_pc_type", cfg.pc));
+  for (const char *prefix : {"-pressure_", "-velocity_"}) {
+    const std::string p = prefix;
+    if (cfg.pc) PetscCall(set(p + "pc_type", cfg.pc));
+    if (cfg.cycles) { // as options/krylov_cycles.opts
+      PetscCall(set(p + "ksp_type", "richardson"));
+      PetscCall(set(p + "ksp_max_it", cfg.cycles));
+      PetscCall(set(p + "ksp_norm_type", "none"));
+      PetscCall(set(p + "ksp_convergence_test", "skip"));
+    }
   }
   const std::string max_steps = std::to_string(warmup + steps);
   PetscCall(set("-ts_max_steps", max_steps.c_str()));
@@ -230,8 +239,8 @@ int main(int argc, char **argv) {
   PetscCall(PetscOptionsInt("-bench_fft_solves", "Timed bare FFT Stokes solves (median)",
                             "bench_ib_step", solves, &solves, nullptr));
   PetscCall(PetscOptionsString("-bench_solvers",
-                               "Comma-separated configurations: fft, cg+mg, "
-                               "cg+pfmg",
+                               "Comma-separated configurations: fft, cg+mg, cg+pfmg, mg1, "
+                               "pfmg1, pfmg2",
                                "bench_ib_step", solvers, solvers, sizeof(solvers), nullptr));
   PetscCall(PetscOptionsString("-bench_output_dir", "Output directory of the scenes",
                                "bench_ib_step", dir, dir, sizeof(dir), nullptr));
@@ -244,7 +253,7 @@ int main(int argc, char **argv) {
   PetscCall(PetscOptionsSetValue(nullptr, "-allow_unused_options", "true"));
 
   double bare;
-  std::array<PetscInt, 3> n;
+  std::array<PetscInt, 3> n{};
   PetscCall(BareFftStokes(solves, bare, n));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                         "\nIB step, %" PetscInt_FMT "x%" PetscInt_FMT "x%" PetscInt_FMT
@@ -264,7 +273,7 @@ int main(int argc, char **argv) {
     for (const Config &c : configs)
       if (name == c.name) cfg = &c;
     PetscCheck(cfg, PETSC_COMM_WORLD, PETSC_ERR_ARG_UNKNOWN_TYPE,
-               "-bench_solvers: unknown configuration %s (fft, cg+mg, cg+pfmg)", name.c_str());
+               "-bench_solvers: unknown configuration %s (%s)", name.c_str(), config_names);
     StepTimes t;
     PetscCall(RunScene(*cfg, warmup, steps, t));
     if (name == "fft") fft_step = t.whole;

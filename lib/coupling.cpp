@@ -273,11 +273,19 @@ PetscErrorCode IBCoupling::LocalMobility(PetscReal ds, PetscReal *m_t, PetscReal
           (torque ? n : f).back()[c] = 1;
         }
         PetscCall(transfer_.SpreadMeanFree(X, f, n, fb_));
-        // Each load is unrelated to the last: a warm start from it can be worse than zero.
+        // Each load is unrelated to the last: a warm start from it can be worse than zero. The
+        // solve is repeated from its own result until the middle node's velocity settles, so a
+        // fluid solver set to a fixed number of multigrid cycles measures the converged value.
         PetscCall(fluid_->ResetInitialGuess());
-        PetscCall(fluid_->Velocity(fb_, 0, u_));
-        PetscCall(transfer_.Interpolate(u_, X, U_, W_));
-        (torque ? *m_r : *m_t) += (torque ? W_ : U_)[J][c] / (3 * offsets.size());
+        PetscReal value = 0, previous;
+        for (int repeat = 0; repeat < 100; ++repeat) {
+          PetscCall(fluid_->Velocity(fb_, 0, u_));
+          PetscCall(transfer_.Interpolate(u_, X, U_, W_));
+          previous = value;
+          value = (torque ? W_ : U_)[J][c];
+          if (repeat > 0 && std::abs(value - previous) <= 1e-8 * std::abs(value)) break;
+        }
+        (torque ? *m_r : *m_t) += value / (3 * offsets.size());
       }
   PetscCall(fluid_->ResetInitialGuess());
   PetscFunctionReturn(0);

@@ -9,7 +9,8 @@ limit between a stable and an unstable dt and halves the bracket in log space.
         [--time 1e-2] [--lo 1e-7] [--hi 1e-4] [--rtol 0.05] -- FLAGELLA OPTIONS...
 
 e.g. `... -- -options_file options/quick_single_ccw.opts -ts_type rk -ts_rk_type 4`.
-Prints every trial and the bracket [stable, unstable] it ends with.
+Prints every trial and the bracket [stable, unstable] it ends with, and how the run at the
+smallest unstable dt stopped. A bracket that misses the limit is moved by factors of 4.
 """
 import argparse
 import math
@@ -20,6 +21,7 @@ import time
 
 
 def trial(flagella, options, dt, t_end):
+    """(stable, wall time, the run's own reason for stopping or None)."""
     with tempfile.TemporaryDirectory() as out:
         start = time.time()
         run = subprocess.run([flagella, *options, "-ts_dt", repr(dt), "-ts_max_time", repr(t_end),
@@ -28,7 +30,15 @@ def trial(flagella, options, dt, t_end):
         wall = time.time() - start
     if run.returncode not in (0, 2):
         sys.exit(f"stability_limit: flagella failed (exit {run.returncode}):\n{run.stderr[-2000:]}")
-    return run.returncode == 0, wall
+    reason = next((line[len("flagella: "):] for line in run.stdout.splitlines()
+                   if line.startswith("flagella: ") and ("unstable" in line or "step" in line)
+                   and "integrates" not in line), None)
+    return run.returncode == 0, wall, reason
+
+
+def report(dt, stable, wall, reason):
+    print(f"dt {dt:.4e}  {'stable' if stable else 'unstable'}  ({wall:.1f} s wall)"
+          + ("" if stable else f"  {reason}"), flush=True)
 
 
 def main():
@@ -42,19 +52,34 @@ def main():
     args = parser.parse_args()
     options = [o for o in args.options if o != "--"]
     lo, hi = args.lo, args.hi
-    for dt, expect in ((lo, True), (hi, False)):
-        stable, wall = trial(args.flagella, options, dt, args.time)
-        print(f"dt {dt:.4e}  {'stable' if stable else 'unstable'}  ({wall:.1f} s wall)", flush=True)
-        if stable != expect:
-            sys.exit(f"stability_limit: dt {dt:g} is {'stable' if stable else 'unstable'}; "
-                     f"widen --lo/--hi")
+    stable, wall, _ = trial(args.flagella, options, lo, args.time)
+    report(lo, stable, wall, _)
+    for _ in range(6):  # move the bracket down until --lo is stable
+        if stable:
+            break
+        hi, lo = lo, lo / 4
+        stable, wall, reason = trial(args.flagella, options, lo, args.time)
+        report(lo, stable, wall, reason)
+    if not stable:
+        sys.exit(f"stability_limit: no stable dt down to {lo:g} s")
+    beyond = None
+    while beyond is None:
+        stable, wall, reason = trial(args.flagella, options, hi, args.time)
+        report(hi, stable, wall, reason)
+        if not stable:
+            beyond = reason
+        elif hi / args.lo > 4 ** 6:
+            sys.exit(f"stability_limit: still stable at {hi:g} s")
+        else:
+            lo, hi = hi, hi * 4
     while hi / lo > 1 + args.rtol:
         dt = math.sqrt(lo * hi)
-        stable, wall = trial(args.flagella, options, dt, args.time)
-        print(f"dt {dt:.4e}  {'stable' if stable else 'unstable'}  ({wall:.1f} s wall)", flush=True)
+        stable, wall, reason = trial(args.flagella, options, dt, args.time)
+        report(dt, stable, wall, reason)
         lo, hi = (dt, hi) if stable else (lo, dt)
+        beyond = beyond if stable else reason
     print(f"largest stable dt in [{lo:.4e}, {hi:.4e}) s over {args.time:g} s of simulated time")
-
+    print(f"beyond it: {beyond}")
 
 if __name__ == "__main__":
     main()

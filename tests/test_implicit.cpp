@@ -99,6 +99,33 @@ TEST(SplitJacobian, KrylovPathMatchesFftPath) {
   EXPECT_LT(MaxPositionDifference(fft.nodes, krylov.nodes), 1e-7);
 }
 
+TEST(SplitJacobian, FixedMultigridCyclesPerSolveStayCloseToTheFftPath) {
+  // options/krylov_cycles.opts: Richardson with k multigrid cycles per Poisson solve, each
+  // solve warm-started from the last. The iteration error stays a fraction of the change
+  // between consecutive solves instead of growing over the 100 steps, and shrinks with k.
+  const std::string split = Fixed("rosw -ts_rosw_type 2m", 5e-5, 5e-3);
+  const auto cycles = [](int k) {
+    std::string opts = " -fluid_solver krylov";
+    for (const char *p : {"pressure", "velocity"})
+      opts += std::string(" -") + p + "_ksp_type richardson -" + p + "_ksp_max_it " +
+              std::to_string(k) + " -" + p + "_ksp_norm_type none -" + p +
+              "_ksp_convergence_test skip";
+    return opts;
+  };
+  const Outcome fft = RunScene(split);
+  const Outcome one = RunScene(split + cycles(1)), two = RunScene(split + cycles(2));
+  ASSERT_FALSE(fft.stopped) << fft.reason;
+  ASSERT_FALSE(one.stopped) << one.reason;
+  ASSERT_FALSE(two.stopped) << two.reason;
+  const double moved = MaxPositionDifference(fft.nodes, RunScene(Fixed("euler", 1e-6, 1e-6)).nodes);
+  const double error1 = MaxPositionDifference(fft.nodes, one.nodes);
+  const double error2 = MaxPositionDifference(fft.nodes, two.nodes);
+  std::printf("max node distance to the FFT path: %.3g um (1 cycle), %.3g um (2 cycles); nodes "
+              "moved %.3g um\n", error1, error2, moved);
+  EXPECT_LT(error1, 5e-3 * moved);
+  EXPECT_LT(error2, 0.5 * error1);
+}
+
 TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   // Two straight rods 0.03 um apart (repulsion range 0.04 um): every node is in contact. The
   // Jacobian of F = Ydot - L(Y) applied to a perturbation of rod 1 only must match centred
