@@ -12,7 +12,8 @@ nodes (ds = h/2 > D).
 Bundling criterion (pairs), evaluated at every output of pairs.csv:
     bundled(t)  <=>  distal separation < --bundle-separation (default 1.0 um, 0.64 of the
                      motors' spacing)  and  |linking number| > --bundle-linking (default 0.5)
-The outcome is "bundle" if bundled(t) holds at >= 90 % of the outputs of the last
+A jump of the linking number by more than 0.5 between two outputs counts as the rods passing
+through each other (a crossing), reported with the outcome. The outcome is "bundle" if bundled(t) holds at >= 90 % of the outputs of the last
 --final-window seconds, "transient bundle" if it held for at least --min-lifetime seconds
 in a row earlier but not at the end, and "no bundle" otherwise. The lifetime of a transient
 bundle is the length of its longest bundled stretch.
@@ -95,7 +96,11 @@ def bundling(pairs, args):
     else:
         outcome = "no bundle"
     final = [r for r in pairs if float(r["time"]) >= t[-1] - args.final_window]
+    # A rod passing through the other changes the linking number by about 1 between outputs.
+    link = [float(r["linking_number"]) for r in pairs]
+    crossings = [ti for ti, a, b in zip(t[1:], link, link[1:]) if abs(b - a) > 0.5]
     return {"outcome": outcome, "first_bundled": first, "longest_bundled": longest,
+            "crossings": len(crossings), "first_crossing": crossings[0] if crossings else None,
             "final_separation": sum(float(r["distal_separation"]) for r in final) / len(final),
             "final_linking": sum(float(r["linking_number"]) for r in final) / len(final),
             "final_fraction_bundled": sum(last) / max(len(last), 1)}
@@ -223,7 +228,8 @@ def main():
             values = (f"final separation {r['final_separation']:.2f} um, linking "
                       f"{r['final_linking']:.2f}, bundled {100 * r['final_fraction_bundled']:.0f} % "
                       f"of the last {args.final_window:g} s, longest bundled "
-                      f"{r['longest_bundled']:.3f} s")
+                      f"{r['longest_bundled']:.3f} s, crossings {r['crossings']}"
+                      + (f" (first at {r['first_crossing']:.3f} s)" if r["crossings"] else ""))
         else:
             values = (f"wave {r['wave_speed']:.0f} um/s, radius {r['helix_radius']:.3f} um, "
                       f"pitch {r['helix_pitch']:.2f} um, torque {r['motor_torque']:.2e}")
