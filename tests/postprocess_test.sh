@@ -1,6 +1,6 @@
 #!/bin/bash
-# Runs a short two-rod simulation and the three post-processing scripts on its output, and
-# checks that each wrote a non-empty PNG.
+# Runs a short two-rod simulation and the three post-processing scripts on its output, then
+# dt_study.py and plot_speed_accuracy.py on two tiny runs, and checks that each wrote its output.
 #   bash tests/postprocess_test.sh FLAGELLA_BINARY OUTPUT_DIR
 set -euo pipefail
 flagella=$1
@@ -16,3 +16,10 @@ rm -rf "$out"
 for png in rods.png diagnostics.png snapshots.png; do
   [ -s "$out/$png" ] || { echo "postprocess_test: $out/$png missing or empty" >&2; exit 1; }
 done
+# The speed/accuracy pipeline: dt_study.py on two tiny cases, then its plot.
+/usr/bin/python3 postprocess/dt_study.py --flagella "$flagella" --time 2e-3 --window 1e-3 \
+  --csv "$out/study.csv" --case 'euler@5e-6' --case 'rosw -ts_rosw_type 2m@2e-5' -- \
+  -options_file options/quick_single_ccw.opts -grid_n 16 > "$out/study.md"
+grep -q '2m@2e-5 | 100 |' "$out/study.md" || { echo "postprocess_test: dt_study.py table wrong" >&2; exit 1; }
+/usr/bin/python3 postprocess/plot_speed_accuracy.py "$out/study.csv" -o "$out/speed_accuracy.png"
+[ -s "$out/speed_accuracy.png" ] || { echo "postprocess_test: speed_accuracy.png missing" >&2; exit 1; }
