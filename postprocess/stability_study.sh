@@ -8,13 +8,17 @@
 #     bash postprocess/stability_study.sh [OUT]        (OUT defaults to out/stability)
 #
 # Writes OUT/stability.md (one table row per case, as the rows finish) and OUT/<case>.log
-# (every trial). CASES="grid32 b0.4" runs a subset (the names of the first column).
+# (every trial). CASES="grid32 b0.4" runs a subset (the names of the first column) and appends
+# its rows to an existing table. The Krylov path to its tolerance (CG, rtol 1e-8) solves the
+# same discrete equations as the FFT path, so only its one-cycle variant is a separate case.
 set -euo pipefail
 out=${1:-out/stability}
 mkdir -p "$out"
 table="$out/stability.md"
-echo "| case | options (on single_ccw.opts) | trial (s) | largest stable dt (s) | beyond it |" >"$table"
-echo "|---|---|---|---|---|" >>"$table"
+if [[ -z "${CASES:-}" || ! -e "$table" ]]; then # a subset appends to an earlier table
+  echo "| case | options (on single_ccw.opts) | trial (s) | largest stable dt (s) | beyond it |" >"$table"
+  echo "|---|---|---|---|---|" >>"$table"
+fi
 limit() { # name trial-time lo hi options...
   local name=$1 time=$2 lo=$3 hi=$4
   shift 4
@@ -42,7 +46,7 @@ limit alpha1e-4 5e-3 5e-7 4e-6 "${euler[@]}" -grid_n 32 -ib_alpha 1e-4 -ib_beta 
 limit alpha4e-4 5e-3 1e-6 8e-6 "${euler[@]}" -grid_n 32 -ib_alpha 4e-4 -ib_beta 4e-4
 limit kernel2 5e-3 1e-6 1e-5 "${euler[@]}" -grid_n 32 -ib_kernel_width 2
 limit navier_stokes 5e-3 1e-6 4e-6 "${euler[@]}" -grid_n 32 -fluid_model navier_stokes
-limit krylov 5e-3 1e-6 4e-6 "${euler[@]}" -grid_n 32 -fluid_solver krylov
+limit krylov_cycles 5e-3 1e-6 4e-6 "${euler[@]}" -grid_n 32 -options_file options/krylov_cycles.opts
 # TS types at 32^3 (fixed steps).
 limit rk4 5e-3 1e-6 8e-6 -grid_n 32 -ts_type rk -ts_rk_type 4
 limit ssp 5e-3 1e-6 8e-6 -grid_n 32 -ts_type ssp
