@@ -18,7 +18,7 @@ through each other (a crossing), reported with the outcome. The outcome is "bund
 in a row earlier but not at the end, and "no bundle" otherwise. The lifetime of a transient
 bundle is the length of its longest bundled stretch.
 
-    /usr/bin/python3 postprocess/reproduce.py --grid 32 --out out/reproduce [--jobs 2]
+    /usr/bin/python3 postprocess/reproduce.py --grid 32 --out out/reproduce [--jobs 2] [--archive DIR]
         [--cases pair_ll_ccw_ccw,single_ccw] [--dt 2e-5] [--time 0.5] [--dry-run]
 
 Writes out/<grid>/<case>/ (the runs' output), out/summary_<grid>.csv and prints a Markdown
@@ -32,6 +32,7 @@ import csv
 import glob
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -183,6 +184,21 @@ def evaluate(name, case, args, out, command, wall, cpu, stopped):
     return result
 
 
+def archive(out, to):
+    """Copies what evaluates or continues a run: CSV, JSON, options and the latest checkpoint."""
+    if not os.path.isdir(out):
+        return
+    os.makedirs(to, exist_ok=True)
+    checkpoints = sorted(glob.glob(os.path.join(out, "checkpoint_*.h5")),
+                         key=lambda c: int(c.rsplit("_", 1)[1].split(".")[0]))
+    for old in glob.glob(os.path.join(to, "checkpoint_*.h5")):
+        os.remove(old)
+    for name in ["rods.csv", "pairs.csv", "summary.json", "segments.json", "options.txt",
+                 *[os.path.basename(c) for c in checkpoints[-1:]]]:
+        if os.path.exists(os.path.join(out, name)):
+            shutil.copy2(os.path.join(out, name), to)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--flagella", default="build/app/flagella")
@@ -208,6 +224,9 @@ def main():
     parser.add_argument("--cases", help="comma-separated subset of the cases")
     parser.add_argument("--out", default="out/reproduce")
     parser.add_argument("--jobs", type=int, default=1, help="runs at a time (one rank each)")
+    parser.add_argument("--archive", metavar="DIR",
+                        help="copy each run's diagnostics, summaries and latest checkpoint to "
+                             "DIR/<grid>/<case>/ (enough to evaluate it or to continue it)")
     parser.add_argument("--dry-run", action="store_true", help="print the commands only")
     parser.add_argument("--evaluate-only", action="store_true",
                         help="run nothing: evaluate what the runs in OUT have written so far "
@@ -240,6 +259,10 @@ def main():
               f"{r['steps']} ({r['mean_dt']:.2g}) | {r['t_end']:.3f} | "
               f"{'-' if r.get('cpu') is None else format(r['cpu'], '.0f')} "
               f"| {values} |")
+    if args.archive:
+        for name in table:
+            archive(os.path.join(args.out, str(args.grid), name),
+                    os.path.join(args.archive, str(args.grid), name))
     keys = sorted({k for r in results for k in r})
     name = f"summary_{args.grid}{'_partial' if args.evaluate_only else ''}.csv"
     with open(os.path.join(args.out, name), "w", newline="") as f:
