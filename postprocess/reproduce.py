@@ -122,7 +122,10 @@ def run(name, case, args):
     summary = os.path.join(out, "summary.json")
     if os.path.exists(summary):
         with open(summary) as f:
-            return json.load(f)
+            result = json.load(f)
+        if name.startswith("pair"):  # the criterion as it is now, on the finished run
+            result.update(bundling(read_csv(os.path.join(out, "pairs.csv")), args))
+        return result
     h = 10.0 / args.grid
     command = [args.flagella, "-options_file", f"options/{case['scene']}", *case["extra"],
                "-grid_n", str(args.grid), "-ts_type", *args.scheme.split(),
