@@ -13,7 +13,8 @@
 // each rank's median. Each configuration sets only -fluid_solver and the -pressure_/-velocity_
 // pc_type (and for mg1, pfmg1, pfmg2 a Richardson iteration of that many multigrid cycles per
 // solve, as options/krylov_cycles.opts); other options under those prefixes (e.g.
-// -pressure_ksp_rtol) apply to every Krylov row. The scenes write to -bench_output_dir (default /tmp/flagella_bench_ib_step).
+// -pressure_ksp_rtol) apply to every Krylov row. The scenes write to -bench_output_dir
+// (default /tmp/flagella_bench_ib_step).
 #include "fluid.hpp"
 #include "load_laws.hpp"
 #include "simulation.hpp"
