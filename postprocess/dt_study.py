@@ -77,8 +77,8 @@ def main():
     args = parser.parse_args()
     options = [o for o in args.options if o != "--"]
     results = []
-    print("| scheme @ dt (s) | steps | wall (s) | CPU (s) | torque (g um^2/s^2) | err | radius (um) | err "
-          "| pitch (um) | err | wave (um/s) | err | max strain |")
+    print("| scheme @ dt (s) | steps | wall (s) | CPU (s) | torque (g um^2/s^2) | err "
+          "| radius (um) | err | pitch (um) | err | wave (um/s) | err | max strain |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     if args.reference:
         with open(args.reference) as f:

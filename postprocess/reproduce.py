@@ -13,13 +13,13 @@ Bundling criterion (pairs), evaluated at every output of pairs.csv:
     bundled(t)  <=>  distal separation < --bundle-separation (default 1.0 um, 0.64 of the
                      motors' spacing)  and  |linking number| > --bundle-linking (default 0.5)
 A jump of the linking number by more than 0.5 between two outputs counts as the rods passing
-through each other (a crossing), reported with the outcome. The outcome is "bundle" if bundled(t) holds at >= 90 % of the outputs of the last
---final-window seconds, "transient bundle" if it held for at least --min-lifetime seconds
+through each other (a crossing), reported with the outcome. The outcome is "bundle" if
+bundled(t) holds at >= 90 % of the outputs of the last --final-window seconds, "transient bundle" if it held for at least --min-lifetime seconds
 in a row earlier but not at the end, and "no bundle" otherwise. The lifetime of a transient
 bundle is the length of its longest bundled stretch.
 
-    /usr/bin/python3 postprocess/reproduce.py --grid 32 --out out/reproduce [--jobs 2] [--archive DIR]
-        [--cases pair_ll_ccw_ccw,single_ccw] [--dt 2e-5] [--time 0.5] [--dry-run]
+    /usr/bin/python3 postprocess/reproduce.py --grid 32 --out out/reproduce [--jobs 2]
+        [--archive DIR] [--cases pair_ll_ccw_ccw,single_ccw] [--dt 2e-5] [--time 0.5] [--dry-run]
 
 Writes out/<grid>/<case>/ (the runs' output), out/summary_<grid>.csv and prints a Markdown
 table (CPU time of each run: with --jobs > 1 the runs share the cores, so wall time says
@@ -117,6 +117,13 @@ def single(rods, args):
             "helix_pitch": mean("helix_pitch"), "motor_torque": mean("motor_torque")}
 
 
+def latest_checkpoint(out):
+    """The checkpoint_<step>.h5 of `out` with the largest step, or None."""
+    checkpoints = glob.glob(os.path.join(out, "checkpoint_*.h5"))
+    return max(checkpoints, default=None,
+               key=lambda c: int(os.path.basename(c)[len("checkpoint_"):-len(".h5")]))
+
+
 def run(name, case, args):
     out = os.path.join(args.out, str(args.grid), name)
     summary = os.path.join(out, "summary.json")
@@ -146,14 +153,13 @@ def run(name, case, args):
         return evaluate(name, case, args, out, command, wall=None, cpu=None, stopped=None)
     # An interrupted run continues from its latest checkpoint; the times of earlier segments
     # (those that ended) are added, the work lost since an interruption's checkpoint is not.
-    checkpoints = sorted(glob.glob(os.path.join(out, "checkpoint_*.h5")),
-                         key=lambda c: int(c.rsplit("_", 1)[1].split(".")[0]))
+    checkpoint = latest_checkpoint(out)
     segments_file = os.path.join(out, "segments.json")
     segments = []
-    if checkpoints and os.path.exists(segments_file):
+    if checkpoint and os.path.exists(segments_file):
         with open(segments_file) as f:
             segments = json.load(f)
-    restart = ["-restart", checkpoints[-1]] if checkpoints else []
+    restart = ["-restart", checkpoint] if checkpoint else []
     start = time.time()
     with open(os.path.join(args.out, f"{args.grid}_{name}.log"), "a" if restart else "w") as log:
         child = subprocess.Popen(command + restart, stdout=log, stderr=subprocess.STDOUT)
@@ -192,12 +198,11 @@ def archive(out, to):
     if not os.path.isdir(out):
         return
     os.makedirs(to, exist_ok=True)
-    checkpoints = sorted(glob.glob(os.path.join(out, "checkpoint_*.h5")),
-                         key=lambda c: int(c.rsplit("_", 1)[1].split(".")[0]))
+    checkpoint = latest_checkpoint(out)
     for old in glob.glob(os.path.join(to, "checkpoint_*.h5")):
         os.remove(old)
     for name in ["rods.csv", "pairs.csv", "summary.json", "segments.json", "options.txt",
-                 *[os.path.basename(c) for c in checkpoints[-1:]]]:
+                 *([os.path.basename(checkpoint)] if checkpoint else [])]:
         if os.path.exists(os.path.join(out, name)):
             shutil.copy2(os.path.join(out, name), to)
 

@@ -52,8 +52,8 @@ def main():
     args = parser.parse_args()
     options = [o for o in args.options if o != "--"]
     lo, hi = args.lo, args.hi
-    stable, wall, _ = trial(args.flagella, options, lo, args.time)
-    report(lo, stable, wall, _)
+    stable, wall, reason = trial(args.flagella, options, lo, args.time)
+    report(lo, stable, wall, reason)
     for _ in range(6):  # move the bracket down until --lo is stable
         if stable:
             break
@@ -80,6 +80,7 @@ def main():
         beyond = beyond if stable else reason
     print(f"largest stable dt in [{lo:.4e}, {hi:.4e}) s over {args.time:g} s of simulated time")
     print(f"beyond it: {beyond}")
+
 
 if __name__ == "__main__":
     main()

@@ -54,5 +54,5 @@ limit rosw2m 5e-3 2e-5 2e-4 -grid_n 32 -ts_type rosw -ts_rosw_type 2m -ts_adapt_
 limit theta1 5e-3 2e-5 2e-4 -grid_n 32 -ts_type rosw -ts_rosw_type theta1 -ts_adapt_type none
 limit rosw2m_strain0.5 5e-3 2e-5 4e-4 -grid_n 32 -ts_type rosw -ts_rosw_type 2m \
   -ts_adapt_type none -max_strain 0.5
-# Without the strain check: what the non-finite check catches.
+# The strain check relaxed to 1e3: how far an unstable run gets before a check stops it.
 limit euler_strain1e3 5e-3 1e-6 8e-6 "${euler[@]}" -grid_n 32 -max_strain 1e3
