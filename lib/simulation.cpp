@@ -502,7 +502,10 @@ PetscErrorCode Simulation::Monitor(TS ts, PetscInt step, PetscReal t, Vec Y, voi
   PetscFunctionBeginUser;
   if (sim->Stopped()) PetscFunctionReturn(0);
   const double wall = MPI_Wtime();
-  if (step == 0) sim->wall_start_ = sim->wall_last_progress_ = wall;
+  if (sim->step_start_ < 0) {
+    sim->step_start_ = step;
+    sim->wall_start_ = sim->wall_last_progress_ = wall;
+  }
   if (t >= sim->next_output_ - 1e-9 * sim->params_.output_interval) {
     PetscCall(sim->WriteOutput(step, t, Y));
     while (sim->next_output_ <= t + 1e-9 * sim->params_.output_interval)
@@ -515,11 +518,11 @@ PetscErrorCode Simulation::Monitor(TS ts, PetscInt step, PetscReal t, Vec Y, voi
     PetscCall(TSGetTimeStep(ts, &dt));
     PetscCall(sim->WriteCheckpoint(step, t, dt, Y));
   }
-  if (step > 0 && wall - sim->wall_last_progress_ >= 5) {
+  if (step > sim->step_start_ && wall - sim->wall_last_progress_ >= 5) {
     PetscReal dt, t_max;
     PetscCall(TSGetTimeStep(ts, &dt));
     PetscCall(TSGetMaxTime(ts, &t_max));
-    const double per_step = (wall - sim->wall_start_) / step;
+    const double per_step = (wall - sim->wall_start_) / (step - sim->step_start_);
     const double eta = per_step * (t_max - t) / dt;
     PetscCall(PetscPrintf(sim->comm_,
                           "step %" PetscInt_FMT "  t %.6e s  dt %.3e s  %5.1f%%  %.3e s/step  "

@@ -127,7 +127,9 @@ private:
   PetscInt step_prev_ = 0;
   std::string stop_reason_;
   PetscBool help_only_ = PETSC_FALSE;
+  // Wall clock and step of the first monitored step (0, or the step of a -restart).
   double wall_start_ = 0, wall_last_progress_ = 0;
+  PetscInt step_start_ = -1;
   double max_strain_ = 0; // of the last step, over all rods
   std::vector<RodNodes> nodes_;
   std::vector<RodLoads> loads_;
