@@ -8,6 +8,9 @@ and --adapt say otherwise, and
 the repulsion range max(D_paper, ds) (--repulsion-distance): at the paper's 128^3 that is the
 paper's D = 0.04 um; on coarser grids a shorter range lets the rods pass between each other's
 nodes (ds = h/2 > D).
+The repulsion stiffness is a penalty (--repulsion-stiffness, default 20 g/s^2 against the
+paper's 200): the time step inside a bundle scales as its inverse, while the rods in contact
+stay at >= 0.97 D with it (>= 0.998 D with 200; 32^3, LL CW-CW at 0.35 s).
 
 Bundling criterion (pairs), evaluated at every output of pairs.csv:
     bundled(t)  <=>  distal separation < --bundle-separation (default 1.0 um, 0.64 of the
@@ -143,7 +146,8 @@ def run(name, case, args):
                "-max_strain", repr(args.max_strain), "-checkpoint_interval", "0.05",
                "-output_dir", out]
     if name.startswith("pair"):
-        command += ["-ib_repulsion_distance", repr(args.repulsion_distance or max(0.04, h / 2))]
+        command += ["-ib_repulsion_distance", repr(args.repulsion_distance or max(0.04, h / 2)),
+                    "-ib_repulsion_stiffness", repr(args.repulsion_stiffness)]
     if args.dry_run:
         print(" ".join(command))
         return None
@@ -224,6 +228,8 @@ def main():
     parser.add_argument("--output-interval", type=float, default=1e-3)
     parser.add_argument("--max-strain", type=float, default=0.05)
     parser.add_argument("--repulsion-distance", type=float, default=None)
+    parser.add_argument("--repulsion-stiffness", type=float, default=20.0,
+                        help="c_r (g/s^2), a penalty: the paper's 200 costs ~8x the steps in a bundle")
     parser.add_argument("--bundle-separation", type=float, default=1.0)
     parser.add_argument("--bundle-linking", type=float, default=0.5)
     parser.add_argument("--final-window", type=float, default=0.1)
