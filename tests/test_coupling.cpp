@@ -207,6 +207,48 @@ TEST(Dynamics, MirrorImageGivesMirroredTrajectory) {
   EXPECT_LT(dD, 1e-9);
 }
 
+// Largest distance of rod 1 from the image of rod 0 in the plane x = 2, in position and in
+// triad (D1, D2, D3) -> (-M D1, M D2, M D3).
+std::pair<double, double> MirrorDefect(const std::vector<RodNodes> &a) {
+  const Eigen::Matrix3d M = Eigen::Vector3d(-1, 1, 1).asDiagonal();
+  const Vector3d x0(2, 0, 0);
+  double dx = 0, dD = 0;
+  for (size_t k = 0; k < a[0].size(); ++k) {
+    dx = std::max(dx, (M * (a[0].X[k] - x0) + x0 - a[1].X[k]).norm());
+    const Eigen::Matrix3d D0 = TriadFromQuaternion(a[0].q[k]), D1 = TriadFromQuaternion(a[1].q[k]);
+    dD = std::max(dD, (-M * D0.col(0) - D1.col(0)).norm());
+    dD = std::max(dD, (M * D0.col(1) - D1.col(1)).norm());
+    dD = std::max(dD, (M * D0.col(2) - D1.col(2)).norm());
+  }
+  return {dx, dD};
+}
+
+TEST(Dynamics, MirrorSymmetricPairInContactStaysMirrorSymmetric) {
+  // A left-handed rod turning CCW and its image in the plane x = 2, pushing each other
+  // through the repulsion from the start: rod 1 must stay the image of rod 0.
+  const std::string pair =
+      "-grid_n 16 -domain_length 4 -rods 2 -rod_length 1.5 -rod0_handedness left "
+      "-rod1_handedness right -rod0_motor_position 1.625,2,1 -rod1_motor_position 2.375,2,1 "
+      "-rod0_motor_frequency 100 -rod1_motor_frequency -100 -ib_repulsion_stiffness 0.2 "
+      "-fluid_solver fft -output_interval 1e-4 ";
+  const std::string euler = pair + "-ts_type euler -ts_dt 5e-7 -ts_max_time 4e-4";
+  const auto a = RunScene(PETSC_COMM_WORLD, euler + " -ib_repulsion_distance 0.8");
+  const auto apart = RunScene(PETSC_COMM_WORLD, euler + " -ib_repulsion_distance 0.01");
+  const double pushed = MaxPositionDifference(a, apart); // what the repulsion moved
+  EXPECT_GT(pushed, 1e-2);
+  const auto [dx, dD] = MirrorDefect(a);
+  EXPECT_LT(dx, 1e-10 * pushed);
+  EXPECT_LT(dD, 1e-9);
+  // The split scheme with the repulsion blocks between rods in its Jacobian: the Jacobian's
+  // finite differences use increments scaled by each unknown, which the mirror does not map
+  // onto each other, so the image holds to the differencing error only.
+  const std::string split = pair + "-ts_type rosw -ts_rosw_type 2m -ts_dt 2e-5 -ts_max_time 2e-3";
+  const auto b = RunScene(PETSC_COMM_WORLD, split + " -ib_repulsion_distance 0.8");
+  const auto [dx_split, dD_split] = MirrorDefect(b);
+  EXPECT_LT(dx_split, 1e-5 * pushed);
+  EXPECT_LT(dD_split, 1e-5);
+}
+
 TEST(Dynamics, KrylovMatchesFftTrajectory) {
   const auto a = RunScene(PETSC_COMM_WORLD, kSmallScene);
   const auto b = RunScene(PETSC_COMM_WORLD, std::string(kSmallScene) +
