@@ -9,8 +9,8 @@ the repulsion range max(D_paper, ds) (--repulsion-distance): at the paper's 128^
 paper's D = 0.04 um; on coarser grids a shorter range lets the rods pass between each other's
 nodes (ds = h/2 > D).
 The repulsion stiffness is a penalty (--repulsion-stiffness, default 20 g/s^2 against the
-paper's 200): the time step inside a bundle scales as its inverse, while the rods in contact
-stay at >= 0.97 D with it (>= 0.998 D with 200; 32^3, LL CW-CW at 0.35 s).
+paper's 200): the stable step inside a bundle is 7x the one with 200, while the rods in
+contact stay at >= 0.97 D with it (>= 0.998 D with 200; 32^3, LL CW-CW at 0.35 s).
 
 Bundling criterion (pairs), evaluated at every output of pairs.csv:
     bundled(t)  <=>  distal separation < --bundle-separation (default 1.0 um, 0.64 of the
