@@ -185,42 +185,33 @@ TEST(Dynamics, TranslationByWholeCellsLeavesDynamicsUnchanged) {
   EXPECT_LT(MaxPositionDifference(a, b, shift), 1e-10 * Displacement(a));
 }
 
-TEST(Dynamics, MirrorImageGivesMirroredTrajectory) {
-  // Left-handed turning CCW against its image in the plane x = 2 (a face plane): a
-  // right-handed rod turning CW. Triads map as (D1, D2, D3) -> (-M D1, M D2, M D3).
-  const auto a = RunScene(PETSC_COMM_WORLD, kSmallScene);
-  const auto b =
-      RunScene(PETSC_COMM_WORLD,
-               std::string(kSmallScene) + " -rod_handedness right -rod0_motor_frequency -100");
+// Largest distance of rod b from the image of rod a in the plane x = 2, in position and in
+// triad: (D1, D2, D3) -> (-M D1, M D2, M D3).
+std::pair<double, double> MirrorDefect(const RodNodes &a, const RodNodes &b) {
   const Eigen::Matrix3d M = Eigen::Vector3d(-1, 1, 1).asDiagonal();
   const Vector3d x0(2, 0, 0);
   double dx = 0, dD = 0;
-  for (size_t k = 0; k < a[0].size(); ++k) {
-    dx = std::max(dx, (M * (a[0].X[k] - x0) + x0 - b[0].X[k]).norm());
-    const Eigen::Matrix3d Da = TriadFromQuaternion(a[0].q[k]), Db = TriadFromQuaternion(b[0].q[k]);
+  for (size_t k = 0; k < a.size(); ++k) {
+    dx = std::max(dx, (M * (a.X[k] - x0) + x0 - b.X[k]).norm());
+    const Eigen::Matrix3d Da = TriadFromQuaternion(a.q[k]), Db = TriadFromQuaternion(b.q[k]);
     dD = std::max(dD, (-M * Da.col(0) - Db.col(0)).norm());
     dD = std::max(dD, (M * Da.col(1) - Db.col(1)).norm());
     dD = std::max(dD, (M * Da.col(2) - Db.col(2)).norm());
   }
+  return {dx, dD};
+}
+
+TEST(Dynamics, MirrorImageGivesMirroredTrajectory) {
+  // Left-handed turning CCW against its image in the plane x = 2 (a face plane): a
+  // right-handed rod turning CW.
+  const auto a = RunScene(PETSC_COMM_WORLD, kSmallScene);
+  const auto b =
+      RunScene(PETSC_COMM_WORLD,
+               std::string(kSmallScene) + " -rod_handedness right -rod0_motor_frequency -100");
+  const auto [dx, dD] = MirrorDefect(a[0], b[0]);
   EXPECT_GT(Displacement(a), 1e-3);
   EXPECT_LT(dx, 1e-10 * Displacement(a));
   EXPECT_LT(dD, 1e-9);
-}
-
-// Largest distance of rod 1 from the image of rod 0 in the plane x = 2, in position and in
-// triad (D1, D2, D3) -> (-M D1, M D2, M D3).
-std::pair<double, double> MirrorDefect(const std::vector<RodNodes> &a) {
-  const Eigen::Matrix3d M = Eigen::Vector3d(-1, 1, 1).asDiagonal();
-  const Vector3d x0(2, 0, 0);
-  double dx = 0, dD = 0;
-  for (size_t k = 0; k < a[0].size(); ++k) {
-    dx = std::max(dx, (M * (a[0].X[k] - x0) + x0 - a[1].X[k]).norm());
-    const Eigen::Matrix3d D0 = TriadFromQuaternion(a[0].q[k]), D1 = TriadFromQuaternion(a[1].q[k]);
-    dD = std::max(dD, (-M * D0.col(0) - D1.col(0)).norm());
-    dD = std::max(dD, (M * D0.col(1) - D1.col(1)).norm());
-    dD = std::max(dD, (M * D0.col(2) - D1.col(2)).norm());
-  }
-  return {dx, dD};
 }
 
 TEST(Dynamics, MirrorSymmetricPairInContactStaysMirrorSymmetric) {
@@ -236,7 +227,7 @@ TEST(Dynamics, MirrorSymmetricPairInContactStaysMirrorSymmetric) {
   const auto apart = RunScene(PETSC_COMM_WORLD, euler + " -ib_repulsion_distance 0.01");
   const double pushed = MaxPositionDifference(a, apart); // what the repulsion moved
   EXPECT_GT(pushed, 1e-2);
-  const auto [dx, dD] = MirrorDefect(a);
+  const auto [dx, dD] = MirrorDefect(a[0], a[1]);
   EXPECT_LT(dx, 1e-10 * pushed);
   EXPECT_LT(dD, 1e-9);
   // The split scheme with the repulsion blocks between rods in its Jacobian: the Jacobian's
@@ -244,7 +235,7 @@ TEST(Dynamics, MirrorSymmetricPairInContactStaysMirrorSymmetric) {
   // onto each other, so the image holds to the differencing error only.
   const std::string split = pair + "-ts_type rosw -ts_rosw_type 2m -ts_dt 2e-5 -ts_max_time 2e-3";
   const auto b = RunScene(PETSC_COMM_WORLD, split + " -ib_repulsion_distance 0.8");
-  const auto [dx_split, dD_split] = MirrorDefect(b);
+  const auto [dx_split, dD_split] = MirrorDefect(b[0], b[1]);
   EXPECT_LT(dx_split, 1e-5 * pushed);
   EXPECT_LT(dD_split, 1e-5);
 }
