@@ -17,8 +17,9 @@ Bundling criterion (pairs), evaluated at every output of pairs.csv:
                      motors' spacing)  and  |linking number| > --bundle-linking (default 0.5)
 A jump of the linking number by more than 0.5 between two outputs counts as the rods passing
 through each other (a crossing), reported with the outcome. The outcome is "bundle" if
-bundled(t) holds at >= 90 % of the outputs of the last --final-window seconds, "transient bundle" if it held for at least --min-lifetime seconds
-in a row earlier but not at the end, and "no bundle" otherwise. The lifetime of a transient
+bundled(t) holds at >= 90 % of the outputs of the last --final-window seconds, "transient
+bundle" if it held for at least --min-lifetime seconds in a row earlier but not at the end,
+and "no bundle" otherwise. The lifetime of a transient
 bundle is the length of its longest bundled stretch.
 
     /usr/bin/python3 postprocess/reproduce.py --grid 32 --out out/reproduce [--jobs 2]
