@@ -2,19 +2,21 @@
 """Plots the bundling criterion of every pair case of reproduce.py, and the lifetime law.
 
     /usr/bin/python3 postprocess/plot_reproduction.py OUT GRID [GRID ...] [-o FILE.png]
-        [--bundle-separation 1.0] [--bundle-linking 0.5]
+        [--bundle-separation 1.0] [--bundle-linking 0.5] [--final-window 0.1] [--min-lifetime 0.02]
 
-Reads OUT/<grid>/<case>/pairs.csv and summary.json (if the run has finished) for every case
-and grid. Left: the
-distal separation of each pair against time, one line per case (solid for the cases the
-paper says bundle, dashed for the others), with the threshold of the criterion. Middle: the
-linking number, with +- its threshold. Right: the lifetime of the transient bundles against
-1/df (Hz^-1) with a least-squares line through the origin. Default output OUT/bundling.png.
+Reads OUT/<grid>/<case>/pairs.csv of every pair case and grid, finished or not, and applies
+the criterion of reproduce.py to it (a run without summary.json is labelled with the time it
+reached). Left: the distal separation of each pair against time, one line per case (solid
+for the cases the paper says bundle, dashed for the others), with the threshold of the
+criterion. Middle: the linking number, with +- its threshold. Right: the longest bundled
+stretch of the 100 vs 100 + df Hz runs against 1/df (Hz^-1): circles for bundles that fell
+apart, triangles for those still bundled at the end of the run (lower bounds), crosses for
+runs that never bundled; through the circles the least-squares line lifetime = a + b / df
+(through the origin if there are only two), also printed. Default output OUT/bundling.png.
 """
 import argparse
 import csv
 import glob
-import json
 import os
 
 import matplotlib
@@ -23,7 +25,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from reproduce import PAIRS  # noqa: E402  (the paper's outcome of each pair case)
+from reproduce import PAIRS, bundling  # noqa: E402  (the paper's outcomes, the criterion)
 
 
 def main():
@@ -33,19 +35,15 @@ def main():
     parser.add_argument("-o", "--output")
     parser.add_argument("--bundle-separation", type=float, default=1.0)
     parser.add_argument("--bundle-linking", type=float, default=0.5)
+    parser.add_argument("--final-window", type=float, default=0.1)
+    parser.add_argument("--min-lifetime", type=float, default=0.02)
     args = parser.parse_args()
     fig, (ax_sep, ax_lk, ax_life) = plt.subplots(1, 3, figsize=(16, 4.8))
     styles = {}
     for g_index, grid in enumerate(args.grids):
+        lifetimes = []  # (1/df, longest bundled stretch, outcome) of the frequency differences
         for path in sorted(glob.glob(os.path.join(args.out, str(grid), "pair_*", "pairs.csv"))):
             case = os.path.basename(os.path.dirname(path))
-            summary_path = os.path.join(os.path.dirname(path), "summary.json")
-            if os.path.exists(summary_path):
-                with open(summary_path) as f:
-                    summary = json.load(f)
-            else:  # a run in progress
-                summary = {"case": case, "outcome": "unfinished",
-                           "paper": PAIRS.get(case, (None, "transient bundle"))[1]}
             with open(path) as f:
                 rows = list(csv.DictReader(f))
             if not rows:
@@ -53,26 +51,39 @@ def main():
             t = np.array([float(r["time"]) for r in rows])
             sep = np.array([float(r["distal_separation"]) for r in rows])
             lk = np.array([float(r["linking_number"]) for r in rows])
-            case = summary["case"]
+            result = bundling(rows, args)  # the criterion of reproduce.py, finished or not
+            outcome = result["outcome"]
+            if not os.path.exists(os.path.join(os.path.dirname(path), "summary.json")):
+                outcome += f", to {t[-1]:.2f} s"  # a run in progress or stopped for time
+            if case.startswith("pair_ll_ccw_100_"):
+                df = float(case.rsplit("_", 1)[1]) - 100
+                lifetimes.append((1 / df, result["longest_bundled"], result["outcome"]))
             if case not in styles:
                 styles[case] = f"C{len(styles) % 10}"
-            dashes = "-" if summary["paper"] != "no bundle" else "--"
+            dashes = "-" if PAIRS.get(case, (None, "transient bundle"))[1] != "no bundle" else "--"
             width = 1.6 if g_index == len(args.grids) - 1 else 0.8
-            label = f"{case.removeprefix('pair_')} {grid}^3 ({summary['outcome']})"
+            label = f"{case.removeprefix('pair_')} {grid}^3 ({outcome})"
             ax_sep.plot(t, sep, dashes, color=styles[case], lw=width, label=label)
             ax_lk.plot(t, lk, dashes, color=styles[case], lw=width)
-        lifetimes = []
-        for path in glob.glob(os.path.join(args.out, str(grid), "pair_ll_ccw_100_*", "summary.json")):
-            with open(path) as f:
-                s = json.load(f)
-            lifetimes.append((1 / s["df"], s["longest_bundled"], s["outcome"]))
-        if lifetimes:
-            x = np.array([l[0] for l in lifetimes])
-            y = np.array([l[1] for l in lifetimes])
-            ax_life.plot(x, y, "o", label=f"{grid}^3")
-            slope = float(x @ y / (x @ x))
+        marks = {"transient bundle": ("o", "fell apart"),
+                 "bundle": ("^", "still bundled at the end (a lower bound)"),
+                 "no bundle": ("x", "never bundled")}
+        for outcome, (mark, what) in marks.items():
+            points = [(x, y) for x, y, o in lifetimes if o == outcome]
+            if points:
+                ax_life.plot(*zip(*points), mark, label=f"{grid}^3: {what}")
+        fell = np.array([(x, y) for x, y, o in lifetimes if o == "transient bundle"])
+        if len(fell) >= 2:  # the paper's "linear relationship": lifetime = a + b / df
+            x, y = fell.T
+            if len(x) >= 3:
+                b, a = np.polyfit(x, y, 1)
+                r2 = 1 - np.sum((y - a - b * x) ** 2) / np.sum((y - y.mean()) ** 2)
+            else:  # too few points for two coefficients: through the origin
+                a, b, r2 = 0.0, float(x @ y / (x @ x)), float("nan")
             xs = np.linspace(0, x.max() * 1.1, 10)
-            ax_life.plot(xs, slope * xs, ":", label=f"{grid}^3 fit: {slope:.3f} s Hz")
+            fit = f"{grid}^3: lifetime = {a:.3f} s + {b:.3f} s Hz / df (R^2 {r2:.3f})"
+            ax_life.plot(xs, a + b * xs, ":", label=fit)
+            print(fit)
     ax_sep.axhline(args.bundle_separation, color="k", lw=0.8)
     ax_sep.set(xlabel="t (s)", ylabel="distal separation (um)", title="bundled: below the line")
     for sign in (1, -1):

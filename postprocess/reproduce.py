@@ -152,10 +152,6 @@ def run(name, case, args):
     if args.dry_run:
         print(" ".join(command))
         return None
-    if args.evaluate_only:  # whatever the run has written so far
-        if not os.path.exists(os.path.join(out, "rods.csv")):
-            return None
-        return evaluate(name, case, args, out, command, wall=None, cpu=None, stopped=None)
     # An interrupted run continues from its latest checkpoint; the times of earlier segments
     # (those that ended) are added, the work lost since an interruption's checkpoint is not.
     checkpoint = latest_checkpoint(out)
@@ -164,6 +160,12 @@ def run(name, case, args):
     if checkpoint and os.path.exists(segments_file):
         with open(segments_file) as f:
             segments = json.load(f)
+    if args.evaluate_only:  # whatever the run has written so far, and the segments that ended
+        if not os.path.exists(os.path.join(out, "rods.csv")):
+            return None
+        wall, cpu = ((sum(s[k] for s in segments) for k in ("wall", "cpu")) if segments
+                     else (None, None))
+        return evaluate(name, case, args, out, command, wall, cpu, stopped=None)
     restart = ["-restart", checkpoint] if checkpoint else []
     start = time.time()
     with open(os.path.join(args.out, f"{args.grid}_{name}.log"), "a" if restart else "w") as log:
@@ -225,7 +227,7 @@ def main():
     parser.add_argument("--time", type=float, default=0.5, help="simulated time of a pair (s)")
     parser.add_argument("--single-time", type=float, default=0.1)
     parser.add_argument("--lifetime-time", type=float, default=1.0)
-    parser.add_argument("--lifetime-df", type=float, nargs="*", default=[2, 4, 8])
+    parser.add_argument("--lifetime-df", type=float, nargs="*", default=[2, 8, 16])
     parser.add_argument("--output-interval", type=float, default=1e-3)
     parser.add_argument("--max-strain", type=float, default=0.05)
     parser.add_argument("--repulsion-distance", type=float, default=None)
