@@ -78,7 +78,7 @@ def main():
             if len(x) >= 3:
                 b, a = np.polyfit(x, y, 1)
                 r2 = 1 - np.sum((y - a - b * x) ** 2) / np.sum((y - y.mean()) ** 2)
-            else:  # two points fix a + b / df exactly, with nothing left to judge it: through the origin
+            else:  # two points fix a + b / df exactly, leaving nothing to judge it by
                 a, b, r2 = 0.0, float(x @ y / (x @ x)), float("nan")
             xs = np.linspace(0, x.max() * 1.1, 10)
             fit = f"{grid}^3: lifetime = {a:.3f} s + {b:.3f} s Hz / df (R^2 {r2:.3f})"
