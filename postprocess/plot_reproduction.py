@@ -6,13 +6,14 @@
 
 Reads OUT/<grid>/<case>/pairs.csv of every pair case and grid, finished or not, and applies
 the criterion of reproduce.py to it (a run without summary.json is labelled with the time it
-reached). Left: the distal separation of each pair against time, one line per case (solid
-for the cases the paper says bundle, dashed for the others), with the threshold of the
-criterion. Middle: the linking number, with +- its threshold. Right: the longest bundled
-stretch of the 100 vs 100 + df Hz runs against 1/df (Hz^-1): circles for bundles that fell
-apart, triangles for those still bundled at the end of the run (lower bounds), crosses for
-runs that never bundled; through the circles the least-squares line lifetime = a + b / df
-(through the origin if there are only two), also printed. Default output OUT/bundling.png.
+reached). Left: the distal separation of each pair against time, one line per case and grid
+(solid for the cases the paper says bundle, dashed for the others; the finer the grid, the
+thicker the line), with the threshold of the criterion. Middle: the linking number, with +-
+its threshold. Right: the longest bundled stretch of the 100 vs 100 + df Hz runs against
+1/df (Hz^-1): circles for bundles that fell apart, triangles for those still bundled at the
+end of the run (lower bounds), crosses for runs that never bundled; through the circles the
+least-squares line lifetime = a + b / df (through the origin if there are only two), also
+printed. Default output OUT/bundling.png.
 """
 import argparse
 import csv
@@ -61,7 +62,7 @@ def main():
             if case not in styles:
                 styles[case] = f"C{len(styles) % 10}"
             dashes = "-" if PAIRS.get(case, (None, "transient bundle"))[1] != "no bundle" else "--"
-            width = 1.6 if g_index == len(args.grids) - 1 else 0.8
+            width = 0.6 + 1.0 * g_index / max(len(args.grids) - 1, 1)  # finer: thicker
             label = f"{case.removeprefix('pair_')} {grid}^3 ({outcome})"
             ax_sep.plot(t, sep, dashes, color=styles[case], lw=width, label=label)
             ax_lk.plot(t, lk, dashes, color=styles[case], lw=width)
