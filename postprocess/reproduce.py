@@ -163,9 +163,7 @@ def run(name, case, args):
     if args.evaluate_only:  # whatever the run has written so far, and the segments that ended
         if not os.path.exists(os.path.join(out, "rods.csv")):
             return None
-        wall, cpu = ((sum(s[k] for s in segments) for k in ("wall", "cpu")) if segments
-                     else (None, None))
-        return evaluate(name, case, args, out, command, wall, cpu, stopped=None)
+        return evaluate(name, case, args, out, command, *segment_times(segments), stopped=None)
     restart = ["-restart", checkpoint] if checkpoint else []
     start = time.time()
     with open(os.path.join(args.out, f"{args.grid}_{name}.log"), "a" if restart else "w") as log:
@@ -176,14 +174,19 @@ def run(name, case, args):
                      "cpu": usage.ru_utime + usage.ru_stime})  # the run's own CPU time
     with open(segments_file, "w") as f:
         json.dump(segments, f, indent=1)
-    wall = sum(s["wall"] for s in segments)
-    cpu = sum(s["cpu"] for s in segments)
     if status not in (0, 2):
         sys.exit(f"reproduce: {name} failed (exit {status}); see {args.out}/{args.grid}_{name}.log")
-    result = evaluate(name, case, args, out, command, wall, cpu, status == 2)
+    result = evaluate(name, case, args, out, command, *segment_times(segments), status == 2)
     with open(summary, "w") as f:
         json.dump(result, f, indent=1)
     return result
+
+
+def segment_times(segments):
+    """The summed wall and CPU time of the segments of a run that ended, or None, None."""
+    if not segments:
+        return None, None
+    return sum(s["wall"] for s in segments), sum(s["cpu"] for s in segments)
 
 
 def evaluate(name, case, args, out, command, wall, cpu, stopped):
