@@ -43,6 +43,7 @@ def main():
     styles = {}
     for g_index, grid in enumerate(args.grids):
         lifetimes = []  # (1/df, longest bundled stretch, outcome) of the frequency differences
+        width = 0.6 + 1.0 * g_index / max(len(args.grids) - 1, 1)  # the finer, the thicker
         for path in sorted(glob.glob(os.path.join(args.out, str(grid), "pair_*", "pairs.csv"))):
             case = os.path.basename(os.path.dirname(path))
             with open(path) as f:
@@ -62,7 +63,6 @@ def main():
             if case not in styles:
                 styles[case] = f"C{len(styles) % 10}"
             dashes = "-" if PAIRS.get(case, (None, "transient bundle"))[1] != "no bundle" else "--"
-            width = 0.6 + 1.0 * g_index / max(len(args.grids) - 1, 1)  # finer: thicker
             label = f"{case.removeprefix('pair_')} {grid}^3 ({outcome})"
             ax_sep.plot(t, sep, dashes, color=styles[case], lw=width, label=label)
             ax_lk.plot(t, lk, dashes, color=styles[case], lw=width)
