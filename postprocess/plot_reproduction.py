@@ -10,10 +10,10 @@ reached). Left: the distal separation of each pair against time, one line per ca
 (solid for the cases the paper says bundle, dashed for the others; the finer the grid, the
 thicker the line), with the threshold of the criterion. Middle: the linking number, with +-
 its threshold. Right: the longest bundled stretch of the 100 vs 100 + df Hz runs against
-1/df (Hz^-1): circles for bundles that fell apart, triangles for those still bundled at the
-end of the run (lower bounds), crosses for runs that never bundled; through the circles the
-least-squares line lifetime = a + b / df (through the origin if there are only two), also
-printed. Default output OUT/bundling.png.
+1/df (Hz^-1): circles for bundles the criterion saw come undone, triangles for those still
+bundled at the end of the run (lower bounds), crosses for runs that never bundled; through
+the circles the least-squares line lifetime = a + b / df (through the origin if there are
+only two), also printed. Default output OUT/bundling.png.
 """
 import argparse
 import csv
@@ -66,7 +66,7 @@ def main():
             label = f"{case.removeprefix('pair_')} {grid}^3 ({outcome})"
             ax_sep.plot(t, sep, dashes, color=styles[case], lw=width, label=label)
             ax_lk.plot(t, lk, dashes, color=styles[case], lw=width)
-        marks = {"transient bundle": ("o", "fell apart"),
+        marks = {"transient bundle": ("o", "bundled, then not by the criterion"),
                  "bundle": ("^", "still bundled at the end (a lower bound)"),
                  "no bundle": ("x", "never bundled")}
         for outcome, (mark, what) in marks.items():
