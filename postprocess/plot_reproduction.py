@@ -10,7 +10,7 @@ reached). Left: the distal separation of each pair against time, one line per ca
 (solid for the cases the paper says bundle, dashed for the others; the finer the grid, the
 thicker the line), with the threshold of the criterion. Middle: the linking number, with +-
 its threshold. Right: the longest bundled stretch of the 100 vs 100 + df Hz runs against
-1/df (Hz^-1): circles for bundles the criterion saw come undone, triangles for those still
+1/df (Hz^-1, log scale): circles for bundles the criterion saw come undone, triangles for those still
 bundled at the end of the run (lower bounds), crosses for runs that never bundled; through
 the circles the least-squares line lifetime = a + b / df (through the origin if there are
 only two), also printed. Default output OUT/bundling.png.
@@ -39,7 +39,7 @@ def main():
     parser.add_argument("--final-window", type=float, default=0.1)
     parser.add_argument("--min-lifetime", type=float, default=0.02)
     args = parser.parse_args()
-    fig, (ax_sep, ax_lk, ax_life) = plt.subplots(1, 3, figsize=(16, 4.8))
+    fig, (ax_sep, ax_lk, ax_life) = plt.subplots(1, 3, figsize=(16, 6.6))
     styles = {}
     for g_index, grid in enumerate(args.grids):
         lifetimes = []  # (1/df, longest bundled stretch, outcome) of the frequency differences
@@ -61,7 +61,7 @@ def main():
                 df = float(case.rsplit("_", 1)[1]) - 100
                 lifetimes.append((1 / df, result["longest_bundled"], result["outcome"]))
             if case not in styles:
-                styles[case] = f"C{len(styles) % 10}"
+                styles[case] = plt.cm.tab20(len(styles) % 20)  # one colour per case
             dashes = "-" if PAIRS.get(case, (None, "transient bundle"))[1] != "no bundle" else "--"
             label = f"{case.removeprefix('pair_')} {grid}^3 ({outcome})"
             ax_sep.plot(t, sep, dashes, color=styles[case], lw=width, label=label)
@@ -79,9 +79,9 @@ def main():
             if len(x) >= 3:
                 b, a = np.polyfit(x, y, 1)
                 r2 = 1 - np.sum((y - a - b * x) ** 2) / np.sum((y - y.mean()) ** 2)
-            else:  # two points fix a + b / df exactly, leaving nothing to judge it by
+            else:  # two points would fix a + b / df exactly: fit b / df and leave R^2 open
                 a, b, r2 = 0.0, float(x @ y / (x @ x)), float("nan")
-            xs = np.linspace(0, x.max() * 1.1, 10)
+            xs = np.geomspace(x.min() / 1.5, x.max() * 1.5, 50)
             fit = f"{grid}^3: lifetime = {a:.3f} s + {b:.3f} s Hz / df (R^2 {r2:.3f})"
             ax_life.plot(xs, a + b * xs, ":", label=fit)
             print(fit)
@@ -90,12 +90,12 @@ def main():
     for sign in (1, -1):
         ax_lk.axhline(sign * args.bundle_linking, color="k", lw=0.8)
     ax_lk.set(xlabel="t (s)", ylabel="linking number", title="bundled: outside the lines")
-    ax_life.set(xlabel="1/df (1/Hz)", ylabel="longest bundled stretch (s)",
+    ax_life.set(xlabel="1/df (1/Hz)", xscale="log", ylabel="longest bundled stretch (s)",
                 title="lifetime of the 100 vs 100+df Hz bundle")
-    ax_sep.legend(fontsize=6, loc="upper left")
+    fig.legend(*ax_sep.get_legend_handles_labels(), loc="lower center", ncol=4, fontsize=7)
     if ax_life.lines:
         ax_life.legend(fontsize=7)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.19, 1, 1))  # the legend of the cases below
     output = args.output or os.path.join(args.out, "bundling.png")
     fig.savefig(output, dpi=110)
     print(output)

@@ -230,7 +230,8 @@ def main():
     parser.add_argument("--time", type=float, default=0.5, help="simulated time of a pair (s)")
     parser.add_argument("--single-time", type=float, default=0.1)
     parser.add_argument("--lifetime-time", type=float, default=1.0)
-    parser.add_argument("--lifetime-df", type=float, nargs="*", default=[2, 8, 16, 32, 64])
+    parser.add_argument("--lifetime-df", type=float, nargs="*",
+                        default=[2, 8, 16, 32, 64, 80, 96, 112, 128])
     parser.add_argument("--output-interval", type=float, default=1e-3)
     parser.add_argument("--max-strain", type=float, default=0.05)
     parser.add_argument("--repulsion-distance", type=float, default=None)
