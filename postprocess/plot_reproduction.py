@@ -10,10 +10,10 @@ reached). Left: the distal separation of each pair against time, one line per ca
 (solid for the cases the paper says bundle, dashed for the others; the finer the grid, the
 thicker the line), with the threshold of the criterion. Middle: the linking number, with +-
 its threshold. Right: the longest bundled stretch of the 100 vs 100 + df Hz runs against
-1/df (Hz^-1, log scale): circles for bundles the criterion saw come undone, triangles for those still
-bundled at the end of the run (lower bounds), crosses for runs that never bundled; through
-the circles the least-squares line lifetime = a + b / df (through the origin if there are
-only two), also printed. Default output OUT/bundling.png.
+1/df (Hz^-1, log scale): circles for bundles the criterion saw come undone, triangles for
+those still bundled at the end of the run (lower bounds), crosses for runs that never
+bundled; through the circles the least-squares line lifetime = a + b / df (through the
+origin if there are only two), also printed. Default output OUT/bundling.png.
 """
 import argparse
 import csv
