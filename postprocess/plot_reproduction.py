@@ -70,7 +70,8 @@ def main():
                  "bundle": ("^", "still bundled at the end (a lower bound)"),
                  "no bundle": ("x", "never bundled")}
         for outcome, (mark, what) in marks.items():
-            points = [(x, y) for x, y, o in lifetimes if o == outcome]
+            points = [(x, y) for x, y, o in lifetimes
+                      if o.replace("bundle forming", "bundle") == outcome]
             if points:
                 ax_life.plot(*zip(*points), mark, label=f"{grid}^3: {what}")
         fell = np.array([(x, y) for x, y, o in lifetimes if o == "transient bundle"])

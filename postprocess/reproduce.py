@@ -17,10 +17,11 @@ Bundling criterion (pairs), evaluated at every output of pairs.csv:
                      motors' spacing)  and  |linking number| > --bundle-linking (default 0.5)
 A jump of the linking number by more than 0.5 between two outputs counts as the rods passing
 through each other (a crossing), reported with the outcome. The outcome is "bundle" if
-bundled(t) holds at >= 90 % of the outputs of the last --final-window seconds, "transient
-bundle" if it held for at least --min-lifetime seconds in a row earlier but not at the end,
-and "no bundle" otherwise. The lifetime of a transient
-bundle is the length of its longest bundled stretch.
+bundled(t) holds at >= 90 % of the outputs of the last --final-window seconds, "bundle
+forming" if not but it has held for at least --min-lifetime seconds in a row up to the last
+output (a bundle that formed late in the run, or in a run stopped early), "transient bundle"
+if it held that long earlier but not at the end, and "no bundle" otherwise. The lifetime of a
+transient bundle is the length of its longest bundled stretch.
 
     /usr/bin/python3 postprocess/reproduce.py --grid 32 --out out/reproduce [--jobs 2]
         [--archive DIR] [--cases pair_ll_ccw_ccw,single_ccw] [--dt 2e-5] [--time 0.5] [--dry-run]
@@ -85,17 +86,20 @@ def bundling(pairs, args):
     t = [float(r["time"]) for r in pairs]
     on = [float(r["distal_separation"]) < args.bundle_separation
           and abs(float(r["linking_number"])) > args.bundle_linking for r in pairs]
-    longest, start, first = 0.0, None, None
+    longest, start, first, since = 0.0, None, None, None  # since: start of a stretch at the end
     for ti, b in zip(t + [float("inf")], on + [False]):
         if b and start is None:
             start = ti
             first = ti if first is None else first
         if not b and start is not None:
             longest = max(longest, min(ti, t[-1]) - start)
+            since = start if ti == float("inf") else None
             start = None
     last = [b for ti, b in zip(t, on) if ti >= t[-1] - args.final_window]
     if last and sum(last) >= 0.9 * len(last):
         outcome = "bundle"
+    elif since is not None and t[-1] - since >= args.min_lifetime:
+        outcome = "bundle forming"
     elif longest >= args.min_lifetime:
         outcome = "transient bundle"
     else:
