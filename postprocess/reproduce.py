@@ -86,19 +86,20 @@ def bundling(pairs, args):
     t = [float(r["time"]) for r in pairs]
     on = [float(r["distal_separation"]) < args.bundle_separation
           and abs(float(r["linking_number"])) > args.bundle_linking for r in pairs]
-    longest, start, first, since = 0.0, None, None, None  # since: start of a stretch at the end
-    for ti, b in zip(t + [float("inf")], on + [False]):
+    longest, start, first = 0.0, None, None
+    for ti, b in zip(t, on):
         if b and start is None:
             start = ti
             first = ti if first is None else first
         if not b and start is not None:
-            longest = max(longest, min(ti, t[-1]) - start)
-            since = start if ti == float("inf") else None
+            longest = max(longest, ti - start)
             start = None
+    if start is not None:  # bundled up to the last output, since `start`
+        longest = max(longest, t[-1] - start)
     last = [b for ti, b in zip(t, on) if ti >= t[-1] - args.final_window]
     if last and sum(last) >= 0.9 * len(last):
         outcome = "bundle"
-    elif since is not None and t[-1] - since >= args.min_lifetime:
+    elif start is not None and t[-1] - start >= args.min_lifetime:
         outcome = "bundle forming"
     elif longest >= args.min_lifetime:
         outcome = "transient bundle"
