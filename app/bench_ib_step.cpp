@@ -8,13 +8,16 @@
 // the whole step and of each -log_view stage of the coupling (rod loads, spreading, fluid solve,
 // interpolation) and of the output, the rest being the TS overhead. The repulsion between rods,
 // part of the rod loads, is timed apart by evaluating that load law alone on the final state.
-// The reference is a bare periodic Stokes solve by FFT (StokesSolver, random zero-mean forcing)
-// on the same grid, timed before the scenes in the same run. Times are the maximum over ranks of
+// Two references are timed before the scenes in the same run: a bare periodic Stokes solve by FFT
+// (StokesSolver, random zero-mean forcing) on the same grid, and outside our code FFTW alone
+// doing three real-to-complex and three complex-to-real transforms of the grid
+// (fftw_reference.hpp); the solve's ratio to the latter is printed. -fft_threads applies to all. Times are the maximum over ranks of
 // each rank's median. Each configuration sets only -fluid_solver and the -pressure_/-velocity_
 // pc_type (and for mg1, pfmg1, pfmg2 a Richardson iteration of that many multigrid cycles per
 // solve, as options/krylov_cycles.opts); other options under those prefixes (e.g.
 // -pressure_ksp_rtol) apply to every Krylov row. The scenes write to -bench_output_dir
 // (default /tmp/flagella_bench_ib_step).
+#include "fftw_reference.hpp"
 #include "fluid.hpp"
 #include "load_laws.hpp"
 #include "simulation.hpp"
@@ -96,7 +99,7 @@ PetscErrorCode MaxOverRanks(double &value) {
 // Median time of one bare FFT Stokes solve on the grid of the options.
 PetscErrorCode BareFftStokes(PetscInt solves, double &median, std::array<PetscInt, 3> &n) {
   Grid g;
-  Vec f, u, p;
+  Vec f, u;
   PetscRandom rnd;
   StokesSolver stokes;
   FluidParams params;
@@ -107,25 +110,25 @@ PetscErrorCode BareFftStokes(PetscInt solves, double &median, std::array<PetscIn
   n = g.n;
   PetscCall(DMCreateGlobalVector(g.vec, &f));
   PetscCall(VecDuplicate(f, &u));
-  PetscCall(DMCreateGlobalVector(g.cell, &p));
   PetscCall(PetscRandomCreate(PETSC_COMM_WORLD, &rnd));
   PetscCall(PetscRandomSetInterval(rnd, -1, 1));
   PetscCall(VecSetRandom(f, rnd));
   PetscCall(RemoveComponentMeans(g, f));
+  PetscCall(FluidParamsFromOptions(PETSC_COMM_WORLD, nullptr, params));
   params.solver = FLUID_SOLVER_FFT;
   PetscCall(stokes.Create(g, params));
-  PetscCall(stokes.Solve(f, u, p)); // warm-up
+  PetscCall(stokes.Solve(f, u)); // warm-up
   for (PetscInt i = 0; i < solves; ++i) {
     PetscCallMPI(MPI_Barrier(PETSC_COMM_WORLD));
     const double t0 = MPI_Wtime();
-    PetscCall(stokes.Solve(f, u, p));
+    PetscCall(stokes.Solve(f, u));
     times.push_back(MPI_Wtime() - t0);
   }
   median = Median(times);
   PetscCall(MaxOverRanks(median));
   PetscCall(stokes.Destroy());
   PetscCall(PetscRandomDestroy(&rnd));
-  for (Vec *v : {&f, &u, &p}) PetscCall(VecDestroy(v));
+  for (Vec *v : {&f, &u}) PetscCall(VecDestroy(v));
   PetscCall(GridDestroy(g));
   PetscFunctionReturn(0);
 }
@@ -253,14 +256,20 @@ int main(int argc, char **argv) {
   // The Krylov options given for the Krylov rows are unused by the FFT row.
   PetscCall(PetscOptionsSetValue(nullptr, "-allow_unused_options", "true"));
 
-  double bare;
+  double bare, fftw;
   std::array<PetscInt, 3> n{};
+  FluidParams fluid;
+  PetscCall(FluidParamsFromOptions(PETSC_COMM_WORLD, nullptr, fluid));
   PetscCall(BareFftStokes(solves, bare, n));
+  PetscCall(FftwReferenceTime(PETSC_COMM_WORLD, n, fluid.fft_threads, solves, fftw));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                         "\nIB step, %" PetscInt_FMT "x%" PetscInt_FMT "x%" PetscInt_FMT
-                        " cells, %d rank(s); median of %" PetscInt_FMT " steps after %" PetscInt_FMT
-                        "; ms per step\nbare FFT Stokes solve: %.2f ms\n",
-                        n[0], n[1], n[2], size, steps, warmup, 1e3 * bare));
+                        " cells, %d rank(s), %" PetscInt_FMT " FFTW thread(s); median of %" PetscInt_FMT
+                        " steps after %" PetscInt_FMT
+                        "; ms per step\nbare FFTW, 3 r2c + 3 c2r: %.2f ms\n"
+                        "bare FFT Stokes solve: %.2f ms (%.2f x bare FFTW)\n",
+                        n[0], n[1], n[2], size, fluid.fft_threads, steps, warmup, 1e3 * fftw,
+                        1e3 * bare, bare / fftw));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%-10s %9s %8s %8s %8s %9s %8s %8s %8s %9s %8s\n",
                         "solver", "step", "loads", "repuls", "spread", "fluid", "interp", "TS",
                         "output", "step/bare", "/fft"));

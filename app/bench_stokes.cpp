@@ -3,13 +3,19 @@
 // box). The forcing is pseudo-random with zero mean. After an untimed first solve, "cold" starts
 // from zero; "warm" re-solves with the previous solution as initial guess after the forcing is
 // perturbed by 1e-4 relative, as in successive time steps. Times are the maximum over ranks;
-// ratios are to the FFT path of the same run. Krylov tolerances are the solver defaults (CG,
+// ratios are to the FFT path of the same run, and the first row is the reference outside our code:
+// FFTW alone doing three real-to-complex and three complex-to-real transforms of the grid
+// (fftw_reference.hpp), timed in the same run, with the FFT path's ratio to it. -fft_threads
+// applies to both. Krylov tolerances are the solver defaults (CG,
 // rtol 1e-8); each row sets its own -pressure_/-velocity_ PC options, other options under those
 // prefixes (e.g. -pressure_ksp_rtol) apply to every row.
+#include "fftw_reference.hpp"
 #include "fluid.hpp"
 
 #include <petscksp.h>
 
+#include <algorithm>
+#include <iterator>
 #include <string>
 #include <utility>
 #include <vector>
@@ -75,9 +81,14 @@ PetscErrorCode Timed(MPI_Comm comm, PetscLogDouble &seconds, const Body &body) {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode BenchGrid(PetscInt n) {
+// Whether row `name` is in the comma-separated list ",a,b,".
+bool Selected(const std::string &list, const char *name) {
+  return list.find(std::string(",") + name + ",") != std::string::npos;
+}
+
+PetscErrorCode BenchGrid(PetscInt n, PetscInt threads, const std::string &list) {
   Grid g;
-  Vec f, df, u, p;
+  Vec f, df, u;
   PetscRandom rnd;
   PetscReal fnorm, dnorm;
   PetscMPIInt size;
@@ -89,7 +100,6 @@ PetscErrorCode BenchGrid(PetscInt n) {
   PetscCall(DMCreateGlobalVector(g.vec, &f));
   PetscCall(VecDuplicate(f, &df));
   PetscCall(VecDuplicate(f, &u));
-  PetscCall(DMCreateGlobalVector(g.cell, &p));
   PetscCall(PetscRandomCreate(PETSC_COMM_WORLD, &rnd));
   PetscCall(PetscRandomSetInterval(rnd, -1, 1));
   PetscCall(PetscRandomSetSeed(rnd, 12345));
@@ -100,28 +110,34 @@ PetscErrorCode BenchGrid(PetscInt n) {
   PetscCall(VecNorm(df, NORM_2, &dnorm));
   PetscCall(VecScale(df, 1e-4 * fnorm / dnorm));
 
+  double fftw;
+  PetscCall(FftwReferenceTime(PETSC_COMM_WORLD, {n, n, n}, threads, 10, fftw));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD,
-                        "\nStokes solve, %" PetscInt_FMT "^3 cells, %d rank(s)\n"
+                        "\nStokes solve, %" PetscInt_FMT "^3 cells, %d rank(s), %" PetscInt_FMT
+                        " FFTW thread(s)\n"
                         "%-16s %9s %9s %8s %9s %8s  %-14s %-14s\n",
-                        n, size, "solver", "setup s", "cold s", "/fft", "warm s", "/fft",
+                        n, size, threads, "solver", "setup s", "cold s", "/fft", "warm s", "/fft",
                         "its cold p,u", "its warm p,u"));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%-16s %9s %9.4f\n", "fftw 3r2c+3c2r", "-", fftw));
   for (const Config &cfg : configs) {
+    if (!Selected(list, cfg.name)) continue;
     std::vector<std::string> names;
     PetscCall(SetPrefixedOptions("pressure_", cfg.options, names));
     PetscCall(SetPrefixedOptions("velocity_", cfg.options, names));
     FluidParams params;
     params.solver = cfg.type;
+    params.fft_threads = threads;
     StokesSolver stokes;
     PetscLogDouble setup, cold, warm;
     PetscCall(Timed(PETSC_COMM_WORLD, setup, [&]() { return stokes.Create(g, params); }));
     for (const auto &name : names) PetscCall(PetscOptionsClearValue(nullptr, name.c_str()));
     // An untimed first solve sets up what PETSc creates lazily (scatters, PC internals).
-    PetscCall(stokes.Solve(f, u, p));
+    PetscCall(stokes.Solve(f, u));
     PetscCall(stokes.ResetInitialGuess());
-    PetscCall(Timed(PETSC_COMM_WORLD, cold, [&]() { return stokes.Solve(f, u, p); }));
+    PetscCall(Timed(PETSC_COMM_WORLD, cold, [&]() { return stokes.Solve(f, u); }));
     const auto its_cold = stokes.LastIterations();
     PetscCall(VecAXPY(f, 1, df));
-    PetscCall(Timed(PETSC_COMM_WORLD, warm, [&]() { return stokes.Solve(f, u, p); }));
+    PetscCall(Timed(PETSC_COMM_WORLD, warm, [&]() { return stokes.Solve(f, u); }));
     PetscCall(VecAXPY(f, -1, df));
     const auto its_warm = stokes.LastIterations();
     PetscCall(stokes.Destroy());
@@ -131,9 +147,12 @@ PetscErrorCode BenchGrid(PetscInt n) {
     PetscCall(PetscSNPrintf(iw, sizeof(iw), "%d,%d", (int)its_warm[0], (int)its_warm[1]));
     PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%-16s %9.3f %9.4f %8.1f %9.4f %8.1f  %-14s %-14s\n",
                           cfg.name, setup, cold, cold / fft_cold, warm, warm / fft_warm, ic, iw));
+    if (cfg.type == FLUID_SOLVER_FFT)
+      PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%-16s %9s %9.2f\n", "  fft / fftw", "-",
+                            std::min(cold, warm) / fftw));
   }
   PetscCall(PetscRandomDestroy(&rnd));
-  for (Vec *v : {&f, &df, &u, &p}) PetscCall(VecDestroy(v));
+  for (Vec *v : {&f, &df, &u}) PetscCall(VecDestroy(v));
   PetscCall(GridDestroy(g));
   PetscFunctionReturn(0);
 }
@@ -141,7 +160,8 @@ PetscErrorCode BenchGrid(PetscInt n) {
 } // namespace
 
 int main(int argc, char **argv) {
-  PetscInt sizes[8] = {64, 128}, nsizes = 8;
+  PetscInt sizes[8] = {64, 128}, nsizes = 8, threads = 1;
+  char solvers[256] = "fft,cg+mg,cg+mg-galerkin,cg+boomeramg,cg+pfmg,cg+gamg";
   PetscBool set;
 
   PetscCall(PetscInitialize(&argc, &argv, nullptr,
@@ -150,9 +170,23 @@ int main(int argc, char **argv) {
   PetscOptionsBegin(PETSC_COMM_WORLD, nullptr, "Stokes benchmark", "bench_stokes");
   PetscCall(PetscOptionsIntArray("-bench_n", "Grid sizes N (N^3 cells) to time", "bench_stokes",
                                  sizes, &nsizes, &set));
+  PetscCall(PetscOptionsInt("-fft_threads", "FFTW threads per rank", "bench_stokes", threads,
+                            &threads, nullptr));
+  PetscCall(PetscOptionsString("-bench_solvers",
+                               "Comma-separated rows to time: fft, cg+mg, cg+mg-galerkin, "
+                               "cg+boomeramg, cg+pfmg, cg+gamg",
+                               "bench_stokes", solvers, solvers, sizeof(solvers), nullptr));
   PetscOptionsEnd();
   if (!set) nsizes = 2;
-  for (PetscInt i = 0; i < nsizes; ++i) PetscCall(BenchGrid(sizes[i]));
+  const std::string list = std::string(",") + solvers + ",";
+  const auto known = std::count_if(std::begin(configs), std::end(configs),
+                                   [&](const Config &c) { return Selected(list, c.name); });
+  PetscCheck(known == std::count(list.begin(), list.end(), ',') - 1,
+             PETSC_COMM_WORLD, PETSC_ERR_ARG_UNKNOWN_TYPE,
+             "-bench_solvers: unknown row in %s (fft, cg+mg, cg+mg-galerkin, cg+boomeramg, "
+             "cg+pfmg, cg+gamg)",
+             solvers);
+  for (PetscInt i = 0; i < nsizes; ++i) PetscCall(BenchGrid(sizes[i], threads, list));
   PetscCall(PetscFinalize());
   return 0;
 }

@@ -2,7 +2,7 @@ add_library(flagella_core
   fluid.cpp
   grid.cpp
   navier_stokes.cpp
-  poisson_fft.cpp
+  fluid_fft.cpp
   poisson_krylov.cpp
   ib_transfer.cpp
   repulsion.cpp
@@ -21,5 +21,6 @@ add_library(flagella_core
 )
 target_include_directories(flagella_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(flagella_core PUBLIC
-  PkgConfig::PETSC PkgConfig::HDF5 MPI::MPI_CXX MPI::MPI_C Eigen3::Eigen
+  PkgConfig::PETSC PkgConfig::HDF5 ${FFTW_MPI_LIBRARY} ${FFTW_THREADS_LIBRARY} PkgConfig::FFTW
+  OpenMP::OpenMP_CXX MPI::MPI_CXX MPI::MPI_C Eigen3::Eigen
   VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOParallelXML VTK::ParallelMPI)

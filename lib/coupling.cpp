@@ -16,8 +16,22 @@ public:
     PetscCall(DMCreateGlobalVector(grid.cell, &p_));
     PetscFunctionReturn(0);
   }
-  PetscErrorCode Velocity(Vec f, PetscReal, Vec u) override { return solver_.Solve(f, u, p_); }
-  Vec Pressure() const override { return p_; }
+  PetscErrorCode Velocity(Vec f, PetscReal, Vec u) override {
+    PetscFunctionBeginUser;
+    PetscCall(solver_.Solve(f, u));
+    f_ = f;
+    p_current_ = false;
+    PetscFunctionReturn(0);
+  }
+  // Computed once per solve, from its force f (the coupling's body force, unchanged until the
+  // next solve); zero before the first.
+  PetscErrorCode Pressure(Vec *p) override {
+    PetscFunctionBeginUser;
+    if (f_ && !p_current_) PetscCall(solver_.Pressure(f_, p_));
+    p_current_ = true;
+    *p = p_;
+    PetscFunctionReturn(0);
+  }
   PetscErrorCode ResetInitialGuess() override { return solver_.ResetInitialGuess(); }
   PetscErrorCode Destroy() override {
     PetscFunctionBeginUser;
@@ -29,6 +43,8 @@ public:
 private:
   StokesSolver solver_;
   Vec p_ = nullptr;
+  Vec f_ = nullptr;        // the force of the last solve (not owned)
+  bool p_current_ = false; // p_ is the pressure of f_
 };
 
 class NavierStokesModel final : public FluidModel {

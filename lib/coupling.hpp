@@ -35,7 +35,12 @@ public:
   virtual PetscErrorCode Velocity(Vec f, PetscReal dt, Vec u) = 0;
   // The velocity the model carries from step to step (Navier-Stokes), or null (Stokes).
   virtual Vec StateVelocity() const { return nullptr; }
-  virtual Vec Pressure() const { return nullptr; }
+  // The pressure of the last Velocity call (on grid.cell), computed when asked; null for a
+  // model without one.
+  virtual PetscErrorCode Pressure(Vec *p) {
+    *p = nullptr;
+    return 0;
+  }
   // Forget the warm start of iterative solves (for a solve unrelated to the previous one).
   virtual PetscErrorCode ResetInitialGuess() { return 0; }
   virtual PetscErrorCode Destroy() = 0;

@@ -1,17 +1,20 @@
 // Fluid models on the periodic MAC grid (DESIGN.md section 3; Lim & Peskin 2012, eq. 12-13).
 //
 // Stokes:        -mu L u + G p = f,  D u = 0,
-//   solved by the periodic projection  L p = D f,  then  mu L u = G p - f  per component,
-//   with mean(p) = 0 and mean(u) = 0 (mean(f) = 0 is required).
+//   i.e. u = P (-L)^+ f / mu with P = I - G L^+ D the discrete Leray projection, and
+//   p = L^+ D f; mean(p) = 0 and mean(u) = 0 (mean(f) = 0 is required).
 // Navier-Stokes: rho (u* - u^n)/dt = -rho A(u^n) + mu L u^theta + f,
 //   u^theta = u* (backward Euler) or (u* + u^n)/2 (Crank-Nicolson), then the projection
-//   L phi = D u*,  u^{n+1} = u* - G phi.
+//   L phi = D u*,  u^{n+1} = u* - G phi,  i.e. u^{n+1} = P (sigma I - L)^{-1} r.
 //
-// Both are built on two scalar periodic solvers of (sigma I - L) x = b on the `cell` layout:
-// the pressure solver (sigma = 0, options prefix -pressure_) and the velocity solver (sigma = 0
-// for Stokes, rho/(mu dt) or 2 rho/(mu dt) for Navier-Stokes, options prefix -velocity_). Each
-// is either a PETSc KSP on a DMDA (any KSP/PC from the command line) or an exact FFT solve of
-// the same 7-point operator (-fluid_solver krylov|fft).
+// Two ways to solve them (-fluid_solver krylov|fft):
+// - krylov: composed of scalar periodic solves of (sigma I - L) x = b on the `cell` layout, each a
+//   PETSc KSP on a DMDA (any KSP/PC from the command line): the pressure solver (sigma = 0,
+//   options prefix -pressure_) and the velocity solver (sigma = 0 for Stokes, rho/(mu dt) or
+//   2 rho/(mu dt) for Navier-Stokes, prefix -velocity_), one per velocity component.
+// - fft: the whole operator P (sigma I - L)^+ applied in Fourier space to the three components
+//   at once (fluid_fft.cpp): three real-to-complex transforms, one pointwise pass, three
+//   complex-to-real transforms. The pressure is computed only when asked for (output).
 #pragma once
 
 #include "grid.hpp"
@@ -20,6 +23,7 @@
 
 #include <array>
 #include <memory>
+#include <string>
 
 namespace flagella {
 
@@ -32,10 +36,12 @@ struct FluidParams {
   FluidSolverType solver = FLUID_SOLVER_KRYLOV;
   FluidTimeScheme time_scheme = FLUID_BACKWARD_EULER;
   PetscBool advection = PETSC_FALSE; // Navier-Stokes only: explicit centred u.grad u
+  PetscInt fft_threads = 1;          // FFTW threads per rank
+  std::string fft_wisdom;            // FFTW wisdom file, read before planning and written after
 };
 
-// Reads -fluid_mu, -fluid_rho (both > 0), -fluid_solver, -fluid_time_scheme, -fluid_advection
-// under `prefix` (may be null). `params` holds the defaults on input.
+// Reads -fluid_mu, -fluid_rho (both > 0), -fluid_solver, -fluid_time_scheme, -fluid_advection,
+// -fft_threads (>= 1), -fft_wisdom under `prefix` (may be null). `params` holds the defaults on input.
 PetscErrorCode FluidParamsFromOptions(MPI_Comm comm, const char *prefix, FluidParams &params);
 
 // Solves (sigma I - L) x = b for one scalar field with the parallel layout of grid.cell.
@@ -49,18 +55,18 @@ public:
   virtual PetscInt LastIterations() const { return 0; }
 };
 
-// Exact solver by FFT (PETSc's FFTW interface); shared by the solvers of one fluid model.
-// Caveat: PETSc's MatDestroy_FFTW calls fftw_mpi_cleanup(), which invalidates every other FFTW
-// plan of the process, so only one FftTransform may be alive at a time.
+// The exact FFT solves of fluid_fft.cpp (FFTW directly, plans made once with FFTW_MEASURE);
+// shared by the solvers of one fluid model. Any number may be alive at once.
 class FftTransform;
 
-// The two scalar solvers of a fluid model.
+// The linear solvers of a fluid model: the two scalar solvers, and with -fluid_solver fft the
+// transform that also applies the whole projected operator (FftSolveProjected).
 struct FluidLinearSolvers {
   std::unique_ptr<PeriodicPoissonSolver> pressure; // -L,  prefix -pressure_
   std::unique_ptr<PeriodicPoissonSolver> velocity; // sigma I - L,  prefix -velocity_
   FftTransform *fft = nullptr;
 };
-PetscErrorCode FluidLinearSolversCreate(const Grid &grid, FluidSolverType type,
+PetscErrorCode FluidLinearSolversCreate(const Grid &grid, const FluidParams &params,
                                         PetscReal velocity_shift, FluidLinearSolvers &solvers);
 PetscErrorCode FluidLinearSolversDestroy(FluidLinearSolvers &solvers);
 
@@ -68,18 +74,36 @@ PetscErrorCode FluidLinearSolversDestroy(FluidLinearSolvers &solvers);
 // hypre PFMG (geometric multigrid -pc_type mg: levels down to >= 4 cells, SVD coarse solve).
 PetscErrorCode KrylovPoissonSolverCreate(const Grid &grid, const char *prefix, PetscReal sigma,
                                          std::unique_ptr<PeriodicPoissonSolver> &solver);
-PetscErrorCode FftTransformCreate(const Grid &grid, FftTransform *&fft);
+// FFTW's thread and MPI set-up, once per process (later calls do nothing), before any FFTW plan.
+// Plans are never cleaned up globally: fftw_cleanup would invalidate every other solver's plans.
+void FftwInitialize();
+// The transforms read and write the Vecs' arrays directly; on several ranks they need the z-slab
+// layout of GridCreate (an error names the grid otherwise). Uses params.fft_threads threads and
+// params.fft_wisdom (when not empty).
+PetscErrorCode FftTransformCreate(const Grid &grid, const FluidParams &params, FftTransform *&fft);
 PetscErrorCode FftTransformDestroy(FftTransform *&fft);
 PetscErrorCode FftPoissonSolverCreate(FftTransform *fft, PetscReal sigma,
                                       std::unique_ptr<PeriodicPoissonSolver> &solver);
+// Per component of a solve's input r, read off its spectrum: the sum over the grid, and
+// N sum r^2 (Parseval: the sum of |R_k|^2 over all modes).
+struct FftInputMoments {
+  std::array<PetscReal, 3> sum{}, energy{};
+};
+// u = scale P (sigma I - L)^+ r for face fields r, u on grid.vec (sigma >= 0; for sigma = 0 the
+// mean of r is dropped and u has mean zero). r and u may be the same Vec. With `moments`, also
+// those of r (collective).
+PetscErrorCode FftSolveProjected(FftTransform *fft, PetscReal sigma, PetscReal scale, Vec r,
+                                 Vec u, FftInputMoments *moments = nullptr);
 
-// Stokes solver. Keeps the previous p and u components as the initial guesses of the next solve.
+// Stokes solver. The Krylov path keeps the previous p and u components as the initial guesses
+// of the next solve.
 class StokesSolver {
 public:
   PetscErrorCode Create(const Grid &grid, const FluidParams &params);
-  // f, u on grid.vec (faces), p on grid.cell. Errors if |mean(f)| is not round-off relative to
-  // max|f|.
-  PetscErrorCode Solve(Vec f, Vec u, Vec p);
+  // f, u on grid.vec (faces). Errors if |mean(f)| is not round-off relative to max|f|.
+  PetscErrorCode Solve(Vec f, Vec u);
+  // The pressure p (on grid.cell, mean zero) of the force f: p = L^+ D f.
+  PetscErrorCode Pressure(Vec f, Vec p);
   PetscErrorCode ResetInitialGuess();
   PetscErrorCode Destroy();
   // Iterations of the last pressure solve and of the three last velocity solves (0 for FFT).

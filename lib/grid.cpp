@@ -2,6 +2,7 @@
 #include "grid.hpp"
 
 #include <cmath>
+#include <vector>
 
 namespace flagella {
 
@@ -62,9 +63,21 @@ PetscErrorCode GridCreate(MPI_Comm comm, std::array<PetscInt, 3> n, std::array<P
   grid.n = n;
   grid.length = length;
   grid.h = h;
+  // z-slabs of ceil(N_z / ranks) planes, the distribution of FFTW's MPI transforms, when that
+  // leaves no rank empty; PETSc's choice otherwise (the FFT path then refuses the grid).
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  const PetscInt block = (n[2] + size - 1) / size;
+  std::vector<PetscInt> lz;
+  if (size > 1 && (size - 1) * block < n[2]) {
+    lz.assign(size, block);
+    lz.back() = n[2] - (size - 1) * block;
+  }
+  const PetscInt slabs = lz.empty() ? PETSC_DECIDE : 1;
   PetscCall(DMDACreate3d(comm, DM_BOUNDARY_PERIODIC, DM_BOUNDARY_PERIODIC, DM_BOUNDARY_PERIODIC,
-                         DMDA_STENCIL_STAR, n[0], n[1], n[2], PETSC_DECIDE, PETSC_DECIDE,
-                         PETSC_DECIDE, 1, 1, nullptr, nullptr, nullptr, &grid.cell));
+                         DMDA_STENCIL_STAR, n[0], n[1], n[2], slabs, slabs,
+                         lz.empty() ? PETSC_DECIDE : size, 1, 1, nullptr, nullptr,
+                         lz.empty() ? nullptr : lz.data(), &grid.cell));
   PetscCall(DMSetUp(grid.cell));
   PetscCall(DMDASetUniformCoordinates(grid.cell, 0, length[0], 0, length[1], 0, length[2]));
   PetscCall(DMDACreateCompatibleDMDA(grid.cell, 3, &grid.vec));

@@ -39,8 +39,10 @@ struct Grid {
   PetscInt total_cells() const { return n[0] * n[1] * n[2]; }
 };
 
-// Creates the DMDAs. Errors (naming the option) when a count is < 4 or the spacings
-// length[d]/n[d] differ by more than round-off.
+// Creates the DMDAs. On P > 1 ranks each owns a z-slab of whole x-y planes, in blocks of
+// ceil(N_z / P) (the last one smaller), as FFTW's MPI transforms need; when that would leave a
+// rank without planes, PETSc chooses. Errors (naming the option) when a count is < 4 or the
+// spacings length[d]/n[d] differ by more than round-off.
 PetscErrorCode GridCreate(MPI_Comm comm, std::array<PetscInt, 3> n, std::array<PetscReal, 3> length,
                           Grid &grid);
 // Reads -grid_n N | Nx,Ny,Nz (default 128) and -domain_length L | Lx,Ly,Lz (default 10 um)

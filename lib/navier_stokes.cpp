@@ -9,7 +9,8 @@
 //   BE: (sigma - L) u* = sigma u^n + (f - rho A)/mu,            sigma = rho/(mu dt),
 //   CN: (sigma - L) u* = sigma u^n + L u^n + 2 (f - rho A)/mu,   sigma = 2 rho/(mu dt),
 // solved by the velocity solver (nonsingular; the mean of u moves with mean(f)/rho, as it
-// should in a periodic box). The projection is the pressure solve -L phi = -D u*.
+// should in a periodic box). The projection is the pressure solve -L phi = -D u*. The FFT path
+// applies both at once: u^{n+1} = P (sigma - L)^{-1} rhs.
 //
 // Advection (optional, explicit): A(u)_a = sum_b ubar_b (u_a(+e_b) - u_a(-e_b)) / (2h) at the
 // a-faces, with ubar_a = u_a and, for b != a, ubar_b the mean of the four b-faces around the
@@ -94,18 +95,20 @@ PetscErrorCode NavierStokes::Create(const Grid &grid, const FluidParams &params,
   dt_ = dt;
   const PetscReal sigma =
       (params.time_scheme == FLUID_CRANK_NICOLSON ? 2 : 1) * params.rho / (params.mu * dt);
-  PetscCall(FluidLinearSolversCreate(grid, params.solver, sigma, solvers_));
+  PetscCall(FluidLinearSolversCreate(grid, params, sigma, solvers_));
   if (params.advection) PetscCall(advection_.Create(grid));
   PetscCall(DMCreateGlobalVector(grid.vec, &u_));
   PetscCall(DMCreateGlobalVector(grid.vec, &rhs_));
   PetscCall(DMCreateGlobalVector(grid.vec, &work_));
-  PetscCall(DMCreateGlobalVector(grid.cell, &phi_));
-  PetscCall(DMCreateGlobalVector(grid.cell, &div_));
-  PetscCall(DMCreateGlobalVector(grid.cell, &comp_rhs_));
-  for (auto &uc : ustar_) PetscCall(DMCreateGlobalVector(grid.cell, &uc));
   PetscCall(VecSet(u_, 0));
-  PetscCall(VecSet(phi_, 0));
-  for (auto &uc : ustar_) PetscCall(VecSet(uc, 0));
+  if (!solvers_.fft) { // the composed Krylov solves' work Vecs and initial guesses
+    PetscCall(DMCreateGlobalVector(grid.cell, &phi_));
+    PetscCall(DMCreateGlobalVector(grid.cell, &div_));
+    PetscCall(DMCreateGlobalVector(grid.cell, &comp_rhs_));
+    for (auto &uc : ustar_) PetscCall(DMCreateGlobalVector(grid.cell, &uc));
+    PetscCall(VecSet(phi_, 0));
+    for (auto &uc : ustar_) PetscCall(VecSet(uc, 0));
+  }
   PetscFunctionReturn(0);
 }
 
@@ -125,6 +128,10 @@ PetscErrorCode NavierStokes::Step(Vec f) {
   if (cn) {
     PetscCall(ApplyVectorLaplacian(*grid_, u_, work_));
     PetscCall(VecAXPY(rhs_, 1, work_));
+  }
+  if (solvers_.fft) { // u^{n+1} = P (sigma I - L)^{-1} rhs at once
+    PetscCall(FftSolveProjected(solvers_.fft, sigma, 1, rhs_, u_));
+    PetscFunctionReturn(0);
   }
   // Viscous step, component by component; u* goes to work_.
   for (PetscInt c = 0; c < 3; ++c) {

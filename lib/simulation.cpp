@@ -571,7 +571,9 @@ PetscErrorCode Simulation::WriteOutput(PetscInt step, PetscReal t, Vec Y) {
   if (params_.output_fluid) {
     // The fluid of the last right-hand side (at rest before the first step).
     std::string name;
-    PetscCall(WriteFluidFields(grid_, coupling_.FluidVelocity(), fluid_->Pressure(),
+    Vec p;
+    PetscCall(fluid_->Pressure(&p));
+    PetscCall(WriteFluidFields(grid_, coupling_.FluidVelocity(), p,
                                params_.output_dir, "fluid_" + std::to_string(step), &name));
     if (rank_ == 0) {
       fluid_series_.Add(t, name);

@@ -61,6 +61,8 @@ check "rods with" -rods 2 -rod1_motor_position 6,5,2 -restart "$checkpoint"
 check "options given but never used" -rod_lenght 2
 check "-output_interval must be positive" -output_interval 0
 check "-rods must be at least 1, got 0" -rods 0
+check "-fft_threads: need at least 1 thread, got 0" -fft_threads 0
+check "-fft_wisdom: $work/garbage.h5 is not an FFTW wisdom file" -fft_wisdom "$work/garbage.h5"
 
 echo "$((cases - failures)) passed, $failures failed"
 [ -n "$checkpoint" ] || { echo "FAIL: no checkpoint to restart from"; exit 1; }

@@ -4,6 +4,10 @@
 // - FFT and every Krylov preconditioner agree on a pseudo-random mean-zero forcing, with D u at
 //   round-off (FFT) or solver tolerance (Krylov); on several ranks the result matches a serial
 //   FFT solve of the same forcing;
+// - the FFT Stokes solution satisfies -mu L u + G p = f, D u = 0 to round-off, and the FFT
+//   path's projected solve P (sigma I - L)^+ equals the composed scalar FFT solves
+//   (projection after the component solves) to round-off, on a box of three different odd and
+//   even sizes, in place, and with two FFTW threads;
 // - errors: nonzero mean force, diverged Krylov solve;
 // - Navier-Stokes: a decaying shear mode against its exact discrete decay rate (order 1 in dt for
 //   backward Euler, 2 for Crank-Nicolson), and the advection term's second-order accuracy.
@@ -11,9 +15,14 @@
 
 #include <gtest/gtest.h>
 
+#include <fftw3.h>
+#include <unistd.h>
+
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -56,6 +65,10 @@ struct TestGrid {
   Grid grid;
   explicit TestGrid(PetscInt n, MPI_Comm comm = PETSC_COMM_WORLD) {
     GridCreate(comm, {n, n, n}, {1, 1, 1}, grid);
+  }
+  // A box of n[d] cells of spacing h per direction.
+  TestGrid(std::array<PetscInt, 3> n, PetscReal h) {
+    GridCreate(PETSC_COMM_WORLD, n, {n[0] * h, n[1] * h, n[2] * h}, grid);
   }
   ~TestGrid() { GridDestroy(grid); }
 };
@@ -181,7 +194,8 @@ PetscErrorCode ManufacturedStokes(PetscInt n, FluidSolverType type, StokesResult
   PetscCall(VecShift(pe, -sum / g.total_cells()));
 
   PetscCall(stokes.Create(g, params));
-  PetscCall(stokes.Solve(f, u, p));
+  PetscCall(stokes.Solve(f, u));
+  PetscCall(stokes.Pressure(f, p));
   PetscCall(VecAXPY(u, -1, ue));
   PetscCall(VecAXPY(p, -1, pe));
   PetscCall(VecNorm(u, NORM_INFINITY, &result.error_u));
@@ -218,12 +232,14 @@ namespace {
 // 0).
 PetscErrorCode PoissonResidual(const Grid &g, FluidSolverType type, PetscReal sigma,
                                PetscReal &residual) {
+  FluidParams params;
+  params.solver = type;
   FluidLinearSolvers solvers;
   Vec b, x, r;
   PetscScalar sum;
   PetscReal nb;
   PetscFunctionBeginUser;
-  PetscCall(FluidLinearSolversCreate(g, type, sigma, solvers));
+  PetscCall(FluidLinearSolversCreate(g, params, sigma, solvers));
   PetscCall(DMCreateGlobalVector(g.cell, &b));
   PetscCall(VecDuplicate(b, &x));
   PetscCall(VecDuplicate(b, &r));
@@ -299,7 +315,8 @@ PetscErrorCode SolveRandom(const Grid &g, FluidSolverType type, Vec f, Solution 
   PetscCall(DMCreateGlobalVector(g.vec, &s.u));
   PetscCall(DMCreateGlobalVector(g.cell, &s.p));
   PetscCall(stokes.Create(g, params));
-  PetscCall(stokes.Solve(f, s.u, s.p));
+  PetscCall(stokes.Solve(f, s.u));
+  PetscCall(stokes.Pressure(f, s.p));
   if (its) *its = stokes.LastIterations();
   PetscCall(stokes.Destroy());
   PetscFunctionReturn(0);
@@ -418,6 +435,95 @@ TEST(StokesAgreement, ParallelMatchesSerial) {
   }
 }
 
+// The projected FFT solve against the same operator composed of scalar FFT solves: u* = (sigma I -
+// L)^+ r per component, phi = L^+ D u*, u = scale (u* - G phi). Box 12 x 9 x 10, so that every
+// direction has its own symbols (and odd and even sizes, uneven slabs on two ranks).
+TEST(StokesAgreement, FftProjectedMatchesComposedScalarSolves) {
+  TestGrid tg({12, 9, 10}, 0.1);
+  const Grid &g = tg.grid;
+  Vec r, u, ref, gphi, comp, ustar, phi, div;
+  PETSC_OK(DMCreateGlobalVector(g.vec, &r));
+  for (Vec *v : {&u, &ref, &gphi}) PETSC_OK(VecDuplicate(r, v));
+  PETSC_OK(DMCreateGlobalVector(g.cell, &comp));
+  for (Vec *v : {&ustar, &phi, &div}) PETSC_OK(VecDuplicate(comp, v));
+  PETSC_OK(FillRandomForce(g, r));
+  PETSC_OK(VecShift(r, 0.25)); // a mean, which sigma > 0 keeps and sigma = 0 drops
+  const PetscReal scale = 3.5;
+  for (PetscReal sigma : {0.0, 400.0}) {
+    SCOPED_TRACE(sigma);
+    FluidParams params;
+    params.solver = FLUID_SOLVER_FFT;
+    FluidLinearSolvers solvers;
+    PETSC_OK(FluidLinearSolversCreate(g, params, sigma, solvers));
+    for (int c = 0; c < 3; ++c) {
+      PETSC_OK(VecStrideGather(r, c, comp, INSERT_VALUES));
+      PETSC_OK(solvers.velocity->Solve(comp, ustar));
+      PETSC_OK(VecStrideScatter(ustar, c, ref, INSERT_VALUES));
+    }
+    PETSC_OK(ApplyDivergence(g, ref, div));
+    PETSC_OK(VecScale(div, -1));
+    PETSC_OK(solvers.pressure->Solve(div, phi));
+    PETSC_OK(ApplyGradient(g, phi, gphi));
+    PETSC_OK(VecAXPY(ref, -1, gphi));
+    PETSC_OK(VecScale(ref, scale));
+
+    PETSC_OK(FftSolveProjected(solvers.fft, sigma, scale, r, u));
+    const PetscReal d = RelativeDifference(u, ref), div_u = RelativeDivergence(g, u);
+    PETSC_OK(VecCopy(r, gphi));
+    PETSC_OK(FftSolveProjected(solvers.fft, sigma, scale, gphi, gphi));
+    const PetscReal d_in_place = RelativeDifference(gphi, ref);
+    PETSC_OK(FluidLinearSolversDestroy(solvers));
+    params.fft_threads = 2;
+    PETSC_OK(FluidLinearSolversCreate(g, params, sigma, solvers));
+    PETSC_OK(FftSolveProjected(solvers.fft, sigma, scale, r, gphi));
+    const PetscReal d_threads = RelativeDifference(gphi, ref);
+    PETSC_OK(FluidLinearSolversDestroy(solvers));
+    PetscPrintf(PETSC_COMM_WORLD,
+                "  sigma %g: |u - u_composed|/|u_composed| = %.2e (in place %.2e, 2 threads "
+                "%.2e), max|D u| h / max|u| = %.2e\n",
+                (double)sigma, (double)d, (double)d_in_place, (double)d_threads, (double)div_u);
+    EXPECT_LE(d, 1e-13);
+    EXPECT_LE(d_in_place, 1e-13);
+    EXPECT_LE(d_threads, 1e-13);
+    EXPECT_LE(div_u, 1e-13);
+  }
+  for (Vec *v : {&r, &u, &ref, &gphi, &comp, &ustar, &phi, &div}) VecDestroy(v);
+}
+
+// The FFT Stokes solution satisfies the discrete equations to round-off on a box of three
+// different sizes: -mu L u + G p = f and D u = 0, with p from StokesSolver::Pressure.
+TEST(StokesAgreement, FftResidualIsRoundOff) {
+  TestGrid tg({12, 9, 10}, 0.1);
+  const Grid &g = tg.grid;
+  FluidParams params;
+  params.mu = 1e-6;
+  params.solver = FLUID_SOLVER_FFT;
+  StokesSolver stokes;
+  Vec f, u, r, gp, p;
+  PetscReal nr, nf;
+  PETSC_OK(DMCreateGlobalVector(g.vec, &f));
+  for (Vec *v : {&u, &r, &gp}) PETSC_OK(VecDuplicate(f, v));
+  PETSC_OK(DMCreateGlobalVector(g.cell, &p));
+  PETSC_OK(FillRandomForce(g, f));
+  PETSC_OK(stokes.Create(g, params));
+  PETSC_OK(stokes.Solve(f, u));
+  PETSC_OK(stokes.Pressure(f, p));
+  PETSC_OK(ApplyVectorLaplacian(g, u, r));
+  PETSC_OK(VecScale(r, -params.mu));
+  PETSC_OK(ApplyGradient(g, p, gp));
+  PETSC_OK(VecAXPY(r, 1, gp));
+  PETSC_OK(VecAXPY(r, -1, f));
+  PETSC_OK(VecNorm(r, NORM_2, &nr));
+  PETSC_OK(VecNorm(f, NORM_2, &nf));
+  const PetscReal div = RelativeDivergence(g, u);
+  PetscPrintf(PETSC_COMM_WORLD, "  |-mu L u + G p - f|/|f| = %.2e, max|D u| h / max|u| = %.2e\n",
+              (double)(nr / nf), (double)div);
+  EXPECT_LE(nr / nf, 1e-13);
+  EXPECT_LE(div, 1e-13);
+  PETSC_OK(stokes.Destroy());
+  for (Vec *v : {&f, &u, &r, &gp, &p}) VecDestroy(v);
+}
+
 TEST(StokesErrors, NonzeroMeanForce) {
   TestGrid tg(8);
   const Grid &g = tg.grid;
@@ -430,10 +536,10 @@ TEST(StokesErrors, NonzeroMeanForce) {
   PETSC_OK(DMCreateGlobalVector(g.cell, &p));
   PETSC_OK(FillRandomForce(g, f));
   PETSC_OK(stokes.Create(g, params));
-  PETSC_OK(stokes.Solve(f, u, p));
+  PETSC_OK(stokes.Solve(f, u));
   PETSC_OK(VecShift(f, 1e-3));
   PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
-  const PetscErrorCode ierr = stokes.Solve(f, u, p);
+  const PetscErrorCode ierr = stokes.Solve(f, u);
   PetscPopErrorHandler();
   EXPECT_EQ(ierr, PETSC_ERR_ARG_WRONG);
   PETSC_OK(stokes.Destroy());
@@ -453,11 +559,54 @@ TEST(StokesErrors, DivergedKrylovSolveIsAnError) {
   PETSC_OK(FillRandomForce(g, f));
   PETSC_OK(stokes.Create(g, params));
   PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
-  const PetscErrorCode ierr = stokes.Solve(f, u, p);
+  const PetscErrorCode ierr = stokes.Solve(f, u);
   PetscPopErrorHandler();
   EXPECT_EQ(ierr, PETSC_ERR_NOT_CONVERGED);
   PETSC_OK(stokes.Destroy());
   for (Vec *v : {&f, &u, &p}) VecDestroy(v);
+}
+
+// -fft_wisdom: the first solver writes the file; with the process's wisdom forgotten, a second
+// one reads it and plans the same transforms, so the two solutions agree bit for bit.
+TEST(FluidParams, FftWisdomFileGivesIdenticalPlans) {
+  TestGrid tg(16);
+  const Grid &g = tg.grid;
+  char dir[] = "/tmp/flagella_wisdom_XXXXXX";
+  int made = 1;
+  PetscMPIInt rank;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+  if (rank == 0) made = mkdtemp(dir) != nullptr;
+  MPI_Bcast(&made, 1, MPI_INT, 0, PETSC_COMM_WORLD);
+  MPI_Bcast(dir, sizeof(dir), MPI_CHAR, 0, PETSC_COMM_WORLD);
+  ASSERT_TRUE(made);
+  FluidParams params;
+  params.mu = 1e-6;
+  params.solver = FLUID_SOLVER_FFT;
+  params.fft_wisdom = std::string(dir) + "/wisdom";
+  Vec f, u[2];
+  PETSC_OK(DMCreateGlobalVector(g.vec, &f));
+  PETSC_OK(FillRandomForce(g, f));
+  for (Vec &v : u) {
+    StokesSolver stokes;
+    PETSC_OK(VecDuplicate(f, &v));
+    PETSC_OK(stokes.Create(g, params));
+    PETSC_OK(stokes.Solve(f, v));
+    PETSC_OK(stokes.Destroy());
+    PetscBool exists;
+    PETSC_OK(PetscTestFile(params.fft_wisdom.c_str(), 'r', &exists));
+    EXPECT_TRUE(exists);
+    fftw_forget_wisdom();
+  }
+  PetscReal d;
+  PETSC_OK(VecAXPY(u[1], -1, u[0]));
+  PETSC_OK(VecNorm(u[1], NORM_INFINITY, &d));
+  EXPECT_EQ(d, 0);
+  for (Vec *v : {&f, &u[0], &u[1]}) VecDestroy(v);
+  MPI_Barrier(PETSC_COMM_WORLD);
+  if (rank == 0) {
+    std::remove(params.fft_wisdom.c_str());
+    rmdir(dir);
+  }
 }
 
 TEST(FluidParams, RejectsNonPositiveViscosity) {
