@@ -11,12 +11,12 @@
 // Two references are timed before the scenes in the same run: a bare periodic Stokes solve by FFT
 // (StokesSolver, random zero-mean forcing) on the same grid, and outside our code FFTW alone
 // doing three real-to-complex and three complex-to-real transforms of the grid
-// (fftw_reference.hpp); the solve's ratio to the latter is printed. -fft_threads applies to all. Times are the maximum over ranks of
-// each rank's median. Each configuration sets only -fluid_solver and the -pressure_/-velocity_
-// pc_type (and for mg1, pfmg1, pfmg2 a Richardson iteration of that many multigrid cycles per
-// solve, as options/krylov_cycles.opts); other options under those prefixes (e.g.
-// -pressure_ksp_rtol) apply to every Krylov row. The scenes write to -bench_output_dir
-// (default /tmp/flagella_bench_ib_step).
+// (fftw_reference.hpp); the solve's ratio to the latter is printed. -fft_threads applies to all.
+// Times are the maximum over ranks of each rank's median. Each configuration sets only
+// -fluid_solver and the -pressure_/-velocity_ pc_type (and for mg1, pfmg1, pfmg2 a Richardson
+// iteration of that many multigrid cycles per solve, as options/krylov_cycles.opts); other options
+// under those prefixes (e.g. -pressure_ksp_rtol) apply to every Krylov row. The scenes write to
+// -bench_output_dir (default /tmp/flagella_bench_ib_step).
 #include "fftw_reference.hpp"
 #include "fluid.hpp"
 #include "load_laws.hpp"
@@ -41,9 +41,9 @@ struct Config {
 };
 
 const Config configs[] = {
-    {"fft", "fft", nullptr, nullptr},           {"cg+mg", "krylov", "mg", nullptr},
-    {"cg+pfmg", "krylov", "pfmg", nullptr},     {"mg1", "krylov", "mg", "1"},
-    {"pfmg1", "krylov", "pfmg", "1"},           {"pfmg2", "krylov", "pfmg", "2"},
+    {"fft", "fft", nullptr, nullptr},       {"cg+mg", "krylov", "mg", nullptr},
+    {"cg+pfmg", "krylov", "pfmg", nullptr}, {"mg1", "krylov", "mg", "1"},
+    {"pfmg1", "krylov", "pfmg", "1"},       {"pfmg2", "krylov", "pfmg", "2"},
 };
 const char *const config_names = "fft, cg+mg, cg+pfmg, mg1, pfmg1, pfmg2";
 
@@ -264,8 +264,8 @@ int main(int argc, char **argv) {
   PetscCall(FftwReferenceTime(PETSC_COMM_WORLD, n, fluid.fft_threads, solves, fftw));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                         "\nIB step, %" PetscInt_FMT "x%" PetscInt_FMT "x%" PetscInt_FMT
-                        " cells, %d rank(s), %" PetscInt_FMT " FFTW thread(s); median of %" PetscInt_FMT
-                        " steps after %" PetscInt_FMT
+                        " cells, %d rank(s), %" PetscInt_FMT
+                        " FFTW thread(s); median of %" PetscInt_FMT " steps after %" PetscInt_FMT
                         "; ms per step\nbare FFTW, 3 r2c + 3 c2r: %.2f ms\n"
                         "bare FFT Stokes solve: %.2f ms (%.2f x bare FFTW)\n",
                         n[0], n[1], n[2], size, fluid.fft_threads, steps, warmup, 1e3 * fftw,

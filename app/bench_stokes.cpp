@@ -181,8 +181,8 @@ int main(int argc, char **argv) {
   const std::string list = std::string(",") + solvers + ",";
   const auto known = std::count_if(std::begin(configs), std::end(configs),
                                    [&](const Config &c) { return Selected(list, c.name); });
-  PetscCheck(known == std::count(list.begin(), list.end(), ',') - 1,
-             PETSC_COMM_WORLD, PETSC_ERR_ARG_UNKNOWN_TYPE,
+  PetscCheck(known == std::count(list.begin(), list.end(), ',') - 1, PETSC_COMM_WORLD,
+             PETSC_ERR_ARG_UNKNOWN_TYPE,
              "-bench_solvers: unknown row in %s (fft, cg+mg, cg+mg-galerkin, cg+boomeramg, "
              "cg+pfmg, cg+gamg)",
              solvers);

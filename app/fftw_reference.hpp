@@ -26,8 +26,8 @@ inline PetscErrorCode FftwReferenceTime(MPI_Comm comm, std::array<PetscInt, 3> n
   const ptrdiff_t dims[3] = {n[2], n[1], n[0]}, cdims[3] = {n[2], n[1], n[0] / 2 + 1};
   ptrdiff_t complex_size, real_size, local_n0, local_0, local_n1, local_1;
   if (size > 1) {
-    complex_size = fftw_mpi_local_size_transposed(3, cdims, comm, &local_n0, &local_0, &local_n1,
-                                                  &local_1);
+    complex_size =
+        fftw_mpi_local_size_transposed(3, cdims, comm, &local_n0, &local_0, &local_n1, &local_1);
     real_size = 2 * complex_size;
   } else {
     complex_size = cdims[0] * cdims[1] * cdims[2];

@@ -41,7 +41,8 @@ struct FluidParams {
 };
 
 // Reads -fluid_mu, -fluid_rho (both > 0), -fluid_solver, -fluid_time_scheme, -fluid_advection,
-// -fft_threads (>= 1), -fft_wisdom under `prefix` (may be null). `params` holds the defaults on input.
+// -fft_threads (>= 1), -fft_wisdom under `prefix` (may be null). `params` holds the defaults on
+// input.
 PetscErrorCode FluidParamsFromOptions(MPI_Comm comm, const char *prefix, FluidParams &params);
 
 // Solves (sigma I - L) x = b for one scalar field with the parallel layout of grid.cell.
@@ -92,8 +93,8 @@ struct FftInputMoments {
 // u = scale P (sigma I - L)^+ r for face fields r, u on grid.vec (sigma >= 0; for sigma = 0 the
 // mean of r is dropped and u has mean zero). r and u may be the same Vec. With `moments`, also
 // those of r (collective).
-PetscErrorCode FftSolveProjected(FftTransform *fft, PetscReal sigma, PetscReal scale, Vec r,
-                                 Vec u, FftInputMoments *moments = nullptr);
+PetscErrorCode FftSolveProjected(FftTransform *fft, PetscReal sigma, PetscReal scale, Vec r, Vec u,
+                                 FftInputMoments *moments = nullptr);
 
 // Stokes solver. The Krylov path keeps the previous p and u components as the initial guesses
 // of the next solve.

@@ -73,9 +73,10 @@ struct Symbols {
 // (and get an AVX2/FMA clone where the processor has one). Scalar: X = norm B / (sigma + k2).
 // Projected: U_a = factor (R_a + g_a t), t = -sum_b conj(g_b) R_b / k2, factor = norm / (sigma +
 // k2), with one division for both.
-__attribute__((target_clones("fma", "default"))) void
-ScalarRow(ptrdiff_t first, ptrdiff_t n, const double *__restrict kx2, double k2yz, double sigma,
-          double norm, double *__restrict v) {
+__attribute__((target_clones("fma", "default"))) void ScalarRow(ptrdiff_t first, ptrdiff_t n,
+                                                                const double *__restrict kx2,
+                                                                double k2yz, double sigma,
+                                                                double norm, double *__restrict v) {
   for (ptrdiff_t i = first; i < n; ++i) {
     const double factor = norm / (sigma + kx2[i] + k2yz);
     v[2 * i] *= factor;
@@ -106,8 +107,8 @@ ProjectedRow(ptrdiff_t first, ptrdiff_t n, const double *__restrict gxr,
 }
 
 // sum |v_i|^2 over the row's n complex values.
-__attribute__((target_clones("fma", "default"))) double
-RowEnergy(ptrdiff_t n, const double *__restrict v) {
+__attribute__((target_clones("fma", "default"))) double RowEnergy(ptrdiff_t n,
+                                                                  const double *__restrict v) {
   double e[4] = {0, 0, 0, 0}; // independent partial sums, so that the loop pipelines
   ptrdiff_t i = 0;
   for (; i + 4 <= 2 * n; i += 4)
@@ -145,15 +146,15 @@ private:
   const Grid *grid_ = nullptr;
   PetscInt threads_ = 1;
   bool parallel_ = false;
-  ptrdiff_t ncx_ = 0;                // N_x/2 + 1 complex entries per x-row
-  ptrdiff_t nz_local_ = 0;           // owned z-planes of the real data
-  ptrdiff_t y0_ = 0, ny_local_ = 0;  // owned k_y-planes of the spectrum (all of them serially)
-  fftw_complex *slabs_ = nullptr;    // (z, k_y, c, k_x) after stage 1
-  fftw_complex *planes_ = nullptr;   // parallel: (k_y, k_z, c, k_x) after the transpose
-  int alignment_ = 0;                // fftw_alignment_of the real arrays the plans were made on
-  Plans vector_, scalar_;            // H = 3 (made at Create), H = 1 (at first use)
-  std::vector<Symbols> symbols_;     // x (k_x < ncx), y, z
-  std::string wisdom_;               // FFTW wisdom file, or empty
+  ptrdiff_t ncx_ = 0;               // N_x/2 + 1 complex entries per x-row
+  ptrdiff_t nz_local_ = 0;          // owned z-planes of the real data
+  ptrdiff_t y0_ = 0, ny_local_ = 0; // owned k_y-planes of the spectrum (all of them serially)
+  fftw_complex *slabs_ = nullptr;   // (z, k_y, c, k_x) after stage 1
+  fftw_complex *planes_ = nullptr;  // parallel: (k_y, k_z, c, k_x) after the transpose
+  int alignment_ = 0;               // fftw_alignment_of the real arrays the plans were made on
+  Plans vector_, scalar_;           // H = 3 (made at Create), H = 1 (at first use)
+  std::vector<Symbols> symbols_;    // x (k_x < ncx), y, z
+  std::string wisdom_;              // FFTW wisdom file, or empty
 };
 
 PetscErrorCode FftTransform::Create(const Grid &grid, PetscInt threads, const std::string &wisdom) {
@@ -188,7 +189,8 @@ PetscErrorCode FftTransform::Create(const Grid &grid, PetscInt threads, const st
                "distribution (blocks of ceil(N_z/ranks) planes); -grid_n with N_z = %" PetscInt_FMT
                " does not give one",
                size, nz);
-    complex_size = std::max({(reals + 1) / 2, nz_local_ * ny * 3 * ncx_, ny_local_ * nz * 3 * ncx_});
+    complex_size =
+        std::max({(reals + 1) / 2, nz_local_ * ny * 3 * ncx_, ny_local_ * nz * 3 * ncx_});
     planes_ = fftw_alloc_complex(complex_size);
   }
   slabs_ = fftw_alloc_complex(complex_size);
@@ -231,14 +233,15 @@ PetscErrorCode FftTransform::MakePlans(int H, Plans &plans) {
   fftw_complex *plane = parallel_ ? planes_ : slabs_;
   const int zs = parallel_ ? H * ncx : H * ny * ncx;
   const fftw_iodim along_z[1] = {{nz, zs, zs}}, columns[1] = {{H * ncx, 1, 1}};
-  plans.z_forward = fftw_plan_guru_dft(1, along_z, 1, columns, plane, plane, FFTW_FORWARD,
-                                       FFTW_MEASURE);
-  plans.z_backward = fftw_plan_guru_dft(1, along_z, 1, columns, plane, plane, FFTW_BACKWARD,
-                                        FFTW_MEASURE);
+  plans.z_forward =
+      fftw_plan_guru_dft(1, along_z, 1, columns, plane, plane, FFTW_FORWARD, FFTW_MEASURE);
+  plans.z_backward =
+      fftw_plan_guru_dft(1, along_z, 1, columns, plane, plane, FFTW_BACKWARD, FFTW_MEASURE);
   bool ok = plans.xy_forward && plans.xy_backward && plans.z_forward && plans.z_backward;
   if (parallel_) {
     fftw_plan_with_nthreads((int)threads_);
-    double *slabs = reinterpret_cast<double *>(slabs_), *planes = reinterpret_cast<double *>(planes_);
+    double *slabs = reinterpret_cast<double *>(slabs_),
+           *planes = reinterpret_cast<double *>(planes_);
     plans.to_y = fftw_mpi_plan_many_transpose(nz, ny, 2 * H * ncx, FFTW_MPI_DEFAULT_BLOCK,
                                               FFTW_MPI_DEFAULT_BLOCK, slabs, planes, grid_->comm,
                                               FFTW_MEASURE);
@@ -282,8 +285,8 @@ void FftTransform::PlaneOperator(fftw_complex *plane, ptrdiff_t ky, ptrdiff_t zs
       for (int a = 0; a < H; ++a) {
         double once = v[a][0] * v[a][0] + v[a][1] * v[a][1];
         if (nyquist > 0)
-          once += v[a][2 * nyquist] * v[a][2 * nyquist] +
-                  v[a][2 * nyquist + 1] * v[a][2 * nyquist + 1];
+          once +=
+              v[a][2 * nyquist] * v[a][2 * nyquist] + v[a][2 * nyquist + 1] * v[a][2 * nyquist + 1];
         energy[a] += 2 * RowEnergy(ncx_, v[a]) - once;
       }
     const double gzr = sz.re[kz], gzi = sz.im[kz], k2yz = sy.k2[ky] + sz.k2[kz];
@@ -305,8 +308,8 @@ void FftTransform::PlaneOperator(fftw_complex *plane, ptrdiff_t ky, ptrdiff_t zs
 }
 
 template <int H>
-PetscErrorCode FftTransform::Solve(const Plans &plans, double sigma, double scale, Vec in,
-                                   Vec out, FftInputMoments *moments) {
+PetscErrorCode FftTransform::Solve(const Plans &plans, double sigma, double scale, Vec in, Vec out,
+                                   FftInputMoments *moments) {
   const PetscScalar *a;
   PetscScalar *b;
   PetscFunctionBeginUser;
@@ -350,10 +353,10 @@ PetscErrorCode FftTransform::Solve(const Plans &plans, double sigma, double scal
   if (moments) {
     // sum: the k = 0 modes (one rank holds them), energy: N sum |r|^2 per component.
     for (int c = 0; c < H; ++c) moments->sum[c] = sum[c], moments->energy[c] = energy[c];
-    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, moments->sum.data(), 3, MPIU_REAL, MPI_SUM,
-                               grid_->comm));
-    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, moments->energy.data(), 3, MPIU_REAL, MPI_SUM,
-                               grid_->comm));
+    PetscCallMPI(
+        MPI_Allreduce(MPI_IN_PLACE, moments->sum.data(), 3, MPIU_REAL, MPI_SUM, grid_->comm));
+    PetscCallMPI(
+        MPI_Allreduce(MPI_IN_PLACE, moments->energy.data(), 3, MPIU_REAL, MPI_SUM, grid_->comm));
   }
   PetscFunctionReturn(0);
 }
@@ -376,7 +379,8 @@ PetscErrorCode FftTransform::SolveProjected(PetscReal sigma, PetscReal scale, Ve
 PetscErrorCode FftTransform::Destroy() {
   PetscFunctionBeginUser;
   for (Plans *p : {&vector_, &scalar_}) {
-    for (fftw_plan q : {p->xy_forward, p->xy_backward, p->z_forward, p->z_backward, p->to_y, p->to_z})
+    for (fftw_plan q :
+         {p->xy_forward, p->xy_backward, p->z_forward, p->z_backward, p->to_y, p->to_z})
       if (q) fftw_destroy_plan(q);
     *p = Plans();
   }
@@ -428,8 +432,8 @@ PetscErrorCode FftPoissonSolverCreate(FftTransform *fft, PetscReal sigma,
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode FftSolveProjected(FftTransform *fft, PetscReal sigma, PetscReal scale, Vec r,
-                                 Vec u, FftInputMoments *moments) {
+PetscErrorCode FftSolveProjected(FftTransform *fft, PetscReal sigma, PetscReal scale, Vec r, Vec u,
+                                 FftInputMoments *moments) {
   PetscFunctionBeginUser;
   PetscCheck(sigma >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
              "FFT solve: shift sigma must be >= 0, got %g", (double)sigma);

@@ -573,8 +573,8 @@ PetscErrorCode Simulation::WriteOutput(PetscInt step, PetscReal t, Vec Y) {
     std::string name;
     Vec p;
     PetscCall(fluid_->Pressure(&p));
-    PetscCall(WriteFluidFields(grid_, coupling_.FluidVelocity(), p,
-                               params_.output_dir, "fluid_" + std::to_string(step), &name));
+    PetscCall(WriteFluidFields(grid_, coupling_.FluidVelocity(), p, params_.output_dir,
+                               "fluid_" + std::to_string(step), &name));
     if (rank_ == 0) {
       fluid_series_.Add(t, name);
       PetscCheck(fluid_series_.Write(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
