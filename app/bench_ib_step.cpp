@@ -8,10 +8,10 @@
 // the whole step and of each -log_view stage of the coupling (rod loads, spreading, fluid solve,
 // interpolation) and of the output, the rest being the TS overhead. The repulsion between rods,
 // part of the rod loads, is timed apart by evaluating that load law alone on the final state.
-// Two references are timed before the scenes in the same run: a bare periodic Stokes solve by FFT
-// (StokesSolver, random zero-mean forcing) on the same grid, and outside our code FFTW alone
-// doing three real-to-complex and three complex-to-real transforms of the grid
-// (fftw_reference.hpp); the solve's ratio to the latter is printed. -fft_threads applies to all.
+// Two references are timed before the scenes in the same run, in alternation: a bare periodic
+// Stokes solve by FFT (StokesSolver, random zero-mean forcing) on the same grid, and outside our
+// code FFTW alone doing three real-to-complex and three complex-to-real transforms of the grid
+// (fftw_reference.hpp); the median ratio of the solve to the round before it is printed. -fft_threads applies to all.
 // Times are the maximum over ranks of each rank's median. Each configuration sets only
 // -fluid_solver and the -pressure_/-velocity_ pc_type (and for mg1, pfmg1, pfmg2 a Richardson
 // iteration of that many multigrid cycles per solve, as options/krylov_cycles.opts); other options
@@ -82,13 +82,6 @@ PetscErrorCode Record(TS, PetscInt, PetscReal, Vec, void *ctx) {
   PetscFunctionReturn(0);
 }
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 // The maximum over ranks of each rank's value.
 PetscErrorCode MaxOverRanks(double &value) {
   PetscFunctionBeginUser;
@@ -96,14 +89,19 @@ PetscErrorCode MaxOverRanks(double &value) {
   PetscFunctionReturn(0);
 }
 
-// Median time of one bare FFT Stokes solve on the grid of the options.
-PetscErrorCode BareFftStokes(PetscInt solves, double &median, std::array<PetscInt, 3> &n) {
+// Median times of one bare FFT Stokes solve on the grid of the options and of one round of the
+// FFTW reference, in alternation, and the median ratio of the two in a pair.
+struct BareTimes {
+  double solve = 0, fftw = 0, ratio = 0;
+};
+PetscErrorCode BareFftStokes(PetscInt solves, BareTimes &bare, std::array<PetscInt, 3> &n) {
   Grid g;
   Vec f, u;
   PetscRandom rnd;
   StokesSolver stokes;
   FluidParams params;
-  std::vector<double> times;
+  FftwReference reference;
+  std::vector<double> times, fftw, ratio;
 
   PetscFunctionBeginUser;
   PetscCall(GridCreateFromOptions(PETSC_COMM_WORLD, nullptr, g));
@@ -117,15 +115,22 @@ PetscErrorCode BareFftStokes(PetscInt solves, double &median, std::array<PetscIn
   PetscCall(FluidParamsFromOptions(PETSC_COMM_WORLD, nullptr, params));
   params.solver = FLUID_SOLVER_FFT;
   PetscCall(stokes.Create(g, params));
+  PetscCall(reference.Create(PETSC_COMM_WORLD, n, params.fft_threads));
   PetscCall(stokes.Solve(f, u)); // warm-up
   for (PetscInt i = 0; i < solves; ++i) {
+    double t;
+    PetscCall(reference.Round(t));
+    fftw.push_back(t);
     PetscCallMPI(MPI_Barrier(PETSC_COMM_WORLD));
     const double t0 = MPI_Wtime();
     PetscCall(stokes.Solve(f, u));
-    times.push_back(MPI_Wtime() - t0);
+    t = MPI_Wtime() - t0;
+    PetscCall(MaxOverRanks(t));
+    times.push_back(t);
+    ratio.push_back(t / fftw.back());
   }
-  median = Median(times);
-  PetscCall(MaxOverRanks(median));
+  bare = {Median(times), Median(fftw), Median(ratio)};
+  reference.Destroy();
   PetscCall(stokes.Destroy());
   PetscCall(PetscRandomDestroy(&rnd));
   for (Vec *v : {&f, &u}) PetscCall(VecDestroy(v));
@@ -256,20 +261,21 @@ int main(int argc, char **argv) {
   // The Krylov options given for the Krylov rows are unused by the FFT row.
   PetscCall(PetscOptionsSetValue(nullptr, "-allow_unused_options", "true"));
 
-  double bare, fftw;
+  BareTimes bare_times;
   std::array<PetscInt, 3> n{};
   FluidParams fluid;
   PetscCall(FluidParamsFromOptions(PETSC_COMM_WORLD, nullptr, fluid));
-  PetscCall(BareFftStokes(solves, bare, n));
-  PetscCall(FftwReferenceTime(PETSC_COMM_WORLD, n, fluid.fft_threads, solves, fftw));
+  PetscCall(BareFftStokes(solves, bare_times, n));
+  const double bare = bare_times.solve;
   PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                         "\nIB step, %" PetscInt_FMT "x%" PetscInt_FMT "x%" PetscInt_FMT
                         " cells, %d rank(s), %" PetscInt_FMT
                         " FFTW thread(s); median of %" PetscInt_FMT " steps after %" PetscInt_FMT
                         "; ms per step\nbare FFTW, 3 r2c + 3 c2r: %.2f ms\n"
-                        "bare FFT Stokes solve: %.2f ms (%.2f x bare FFTW)\n",
-                        n[0], n[1], n[2], size, fluid.fft_threads, steps, warmup, 1e3 * fftw,
-                        1e3 * bare, bare / fftw));
+                        "bare FFT Stokes solve: %.2f ms (%.2f x bare FFTW, median of the "
+                        "ratios of %" PetscInt_FMT " alternating pairs)\n",
+                        n[0], n[1], n[2], size, fluid.fft_threads, steps, warmup,
+                        1e3 * bare_times.fftw, 1e3 * bare, bare_times.ratio, solves));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%-10s %9s %8s %8s %8s %9s %8s %8s %8s %9s %8s\n",
                         "solver", "step", "loads", "repuls", "spread", "fluid", "interp", "TS",
                         "output", "step/bare", "/fft"));

@@ -5,8 +5,8 @@
 // perturbed by 1e-4 relative, as in successive time steps. Times are the maximum over ranks;
 // ratios are to the FFT path of the same run, and the first row is the reference outside our code:
 // FFTW alone doing three real-to-complex and three complex-to-real transforms of the grid
-// (fftw_reference.hpp), timed in the same run, with the FFT path's ratio to it. -fft_threads
-// applies to both. Krylov tolerances are the solver defaults (CG,
+// (fftw_reference.hpp, median of 10 rounds). The FFT path's ratio to it is the median over 10
+// pairs of a reference round and a solve in alternation. -fft_threads applies to both. Krylov tolerances are the solver defaults (CG,
 // rtol 1e-8); each row sets its own -pressure_/-velocity_ PC options, other options under those
 // prefixes (e.g. -pressure_ksp_rtol) apply to every row.
 #include "fftw_reference.hpp"
@@ -110,8 +110,15 @@ PetscErrorCode BenchGrid(PetscInt n, PetscInt threads, const std::string &list) 
   PetscCall(VecNorm(df, NORM_2, &dnorm));
   PetscCall(VecScale(df, 1e-4 * fnorm / dnorm));
 
-  double fftw;
-  PetscCall(FftwReferenceTime(PETSC_COMM_WORLD, {n, n, n}, threads, 10, fftw));
+  FftwReference reference;
+  std::vector<double> fftw_rounds;
+  PetscCall(reference.Create(PETSC_COMM_WORLD, {n, n, n}, threads));
+  for (int i = 0; i < 10; ++i) {
+    double t;
+    PetscCall(reference.Round(t));
+    fftw_rounds.push_back(t);
+  }
+  const double fftw = Median(fftw_rounds);
   PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                         "\nStokes solve, %" PetscInt_FMT "^3 cells, %d rank(s), %" PetscInt_FMT
                         " FFTW thread(s)\n"
@@ -140,6 +147,14 @@ PetscErrorCode BenchGrid(PetscInt n, PetscInt threads, const std::string &list) 
     PetscCall(Timed(PETSC_COMM_WORLD, warm, [&]() { return stokes.Solve(f, u); }));
     PetscCall(VecAXPY(f, -1, df));
     const auto its_warm = stokes.LastIterations();
+    // The FFT path against the reference in alternating pairs: the median of their ratios.
+    std::vector<double> ratios;
+    for (int i = 0; cfg.type == FLUID_SOLVER_FFT && i < 10; ++i) {
+      PetscLogDouble t, solve;
+      PetscCall(reference.Round(t));
+      PetscCall(Timed(PETSC_COMM_WORLD, solve, [&]() { return stokes.Solve(f, u); }));
+      ratios.push_back(solve / t);
+    }
     PetscCall(stokes.Destroy());
     if (cfg.type == FLUID_SOLVER_FFT) fft_cold = cold, fft_warm = warm;
     char ic[32], iw[32];
@@ -148,9 +163,10 @@ PetscErrorCode BenchGrid(PetscInt n, PetscInt threads, const std::string &list) 
     PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%-16s %9.3f %9.4f %8.1f %9.4f %8.1f  %-14s %-14s\n",
                           cfg.name, setup, cold, cold / fft_cold, warm, warm / fft_warm, ic, iw));
     if (cfg.type == FLUID_SOLVER_FFT)
-      PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%-16s %9s %9.2f\n", "  fft / fftw", "-",
-                            std::min(cold, warm) / fftw));
+      PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%-16s %9s %9.2f  (median of 10 alternating pairs)\n",
+                            "  fft / fftw", "-", Median(ratios)));
   }
+  reference.Destroy();
   PetscCall(PetscRandomDestroy(&rnd));
   for (Vec *v : {&f, &df, &u}) PetscCall(VecDestroy(v));
   PetscCall(GridDestroy(g));

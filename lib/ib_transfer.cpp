@@ -17,6 +17,17 @@ PetscInt Wrap(PetscInt j, PetscInt n) {
   return ((j % n) + n) % n;
 }
 
+// Component c of the owned grid point (i, j, k) in the array of a global Vec of grid.vec
+// (DMDAVecGetArrayDOF would build pointer arrays as large as the grid at every call).
+template <class T> struct OwnedFaces {
+  T *a;
+  const Grid &g;
+  T &operator()(PetscInt i, PetscInt j, PetscInt k, int c) const {
+    return a[3 * (((k - g.start[2]) * g.size[1] + (j - g.start[1])) * g.size[0] + (i - g.start[0])) +
+             c];
+  }
+};
+
 // Calls body(i, j, k, weight) for the owned grid points in the support of the kernel at X,
 // for component comp; weight is delta_c(x - X) h^3.
 template <class Body>
@@ -47,43 +58,45 @@ void ForSupport(const Grid &grid, int m, Staggering where, int comp, const Vec3 
 
 PetscErrorCode SpreadPoints(const Grid &grid, int m, Staggering where, const std::vector<Vec3> &X,
                             const std::vector<Vec3> &value, Vec field) {
-  PetscScalar ****a;
+  PetscScalar *a;
   const double inv_volume = 1 / grid.cell_volume();
 
   PetscFunctionBeginUser;
   PetscCheck(m >= 1 && m <= 8, grid.comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-ib_kernel_width: must be an integer in [1, 8], got %d", m);
-  PetscCall(DMDAVecGetArrayDOF(grid.vec, field, &a));
+  PetscCall(VecGetArray(field, &a));
+  const OwnedFaces<PetscScalar> at{a, grid};
   for (size_t k = 0; k < X.size(); ++k)
     for (int comp = 0; comp < 3; ++comp) {
       const double v = value[k][comp] * inv_volume;
       if (v == 0) continue;
       ForSupport(grid, m, where, comp, X[k], [&](PetscInt i, PetscInt j, PetscInt kk, double w) {
-        a[kk][j][i][comp] += v * w;
+        at(i, j, kk, comp) += v * w;
       });
     }
-  PetscCall(DMDAVecRestoreArrayDOF(grid.vec, field, &a));
+  PetscCall(VecRestoreArray(field, &a));
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode InterpolatePoints(const Grid &grid, int m, Staggering where, Vec field,
                                  const std::vector<Vec3> &X, std::vector<Vec3> &out) {
-  const PetscScalar ****a;
+  const PetscScalar *a;
 
   PetscFunctionBeginUser;
   PetscCheck(m >= 1 && m <= 8, grid.comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-ib_kernel_width: must be an integer in [1, 8], got %d", m);
   out.assign(X.size(), Vec3::Zero());
-  PetscCall(DMDAVecGetArrayDOFRead(grid.vec, field, &a));
+  PetscCall(VecGetArrayRead(field, &a));
+  const OwnedFaces<const PetscScalar> at{a, grid};
   for (size_t k = 0; k < X.size(); ++k)
     for (int comp = 0; comp < 3; ++comp) {
       double s = 0;
       ForSupport(grid, m, where, comp, X[k], [&](PetscInt i, PetscInt j, PetscInt kk, double w) {
-        s += a[kk][j][i][comp] * w;
+        s += at(i, j, kk, comp) * w;
       });
       out[k][comp] = s;
     }
-  PetscCall(DMDAVecRestoreArrayDOFRead(grid.vec, field, &a));
+  PetscCall(VecRestoreArrayRead(field, &a));
   if (!out.empty())
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, out.data()->data(), (int)(3 * out.size()), MPI_DOUBLE,
                                MPI_SUM, grid.comm));
@@ -208,12 +221,13 @@ PetscErrorCode IBTransfer::Fill(const Vec3 &value, Vec fb) {
 
 PetscErrorCode IBTransfer::AddSpread(const std::vector<Vec3> &X, const std::vector<Vec3> &f,
                                      const std::vector<Vec3> &n, Vec fb) {
-  PetscScalar ****a;
+  PetscScalar *a;
   const Grid &grid = *grid_;
   const double inv_volume = 1 / grid.cell_volume(), half_curl = 0.5 * inv_volume / grid.h;
 
   PetscFunctionBeginUser;
-  PetscCall(DMDAVecGetArrayDOF(grid.vec, fb, &a));
+  PetscCall(VecGetArray(fb, &a));
+  const OwnedFaces<PetscScalar> at{a, grid};
   for (size_t k = 0; k < X.size(); ++k) {
     if (f[k].isZero(0) && n[k].isZero(0)) continue;
     const PointWeights weights(grid, m_, X[k]);
@@ -223,12 +237,12 @@ PetscErrorCode IBTransfer::AddSpread(const std::vector<Vec3> &X, const std::vect
       weights.ForTerms(comp, [&](int term, const Weights1D *const *l) {
         if (v[term] == 0) return;
         ForTensor(*l[0], *l[1], *l[2], [&](PetscInt i, PetscInt j, PetscInt kk, double w) {
-          a[kk][j][i][comp] += v[term] * w;
+          at(i, j, kk, comp) += v[term] * w;
         });
       });
     }
   }
-  PetscCall(DMDAVecRestoreArrayDOF(grid.vec, fb, &a));
+  PetscCall(VecRestoreArray(fb, &a));
   PetscFunctionReturn(0);
 }
 
@@ -254,14 +268,15 @@ PetscErrorCode IBTransfer::SpreadMeanFree(const std::vector<Vec3> &X, const std:
 
 PetscErrorCode IBTransfer::Interpolate(Vec u, const std::vector<Vec3> &X, std::vector<Vec3> &U,
                                        std::vector<Vec3> &W) {
-  const PetscScalar ****a;
+  const PetscScalar *a;
   const Grid &grid = *grid_;
   const double half_curl = 0.5 / grid.h;
   const size_t count = X.size();
 
   PetscFunctionBeginUser;
   buffer_.assign(6 * count, 0);
-  PetscCall(DMDAVecGetArrayDOFRead(grid.vec, u, &a));
+  PetscCall(VecGetArrayRead(u, &a));
+  const OwnedFaces<const PetscScalar> at{a, grid};
   for (size_t k = 0; k < count; ++k) {
     const PointWeights weights(grid, m_, X[k]);
     double *Uk = buffer_.data() + 3 * k, *Wk = buffer_.data() + 3 * (count + k);
@@ -270,7 +285,7 @@ PetscErrorCode IBTransfer::Interpolate(Vec u, const std::vector<Vec3> &X, std::v
       weights.ForTerms(comp, [&](int term, const Weights1D *const *l) {
         double s = 0;
         ForTensor(*l[0], *l[1], *l[2], [&](PetscInt i, PetscInt j, PetscInt kk, double w) {
-          s += a[kk][j][i][comp] * w;
+          s += at(i, j, kk, comp) * w;
         });
         if (term == 0)
           Uk[comp] = s;
@@ -281,7 +296,7 @@ PetscErrorCode IBTransfer::Interpolate(Vec u, const std::vector<Vec3> &X, std::v
       });
     }
   }
-  PetscCall(DMDAVecRestoreArrayDOFRead(grid.vec, u, &a));
+  PetscCall(VecRestoreArrayRead(u, &a));
   if (count > 0)
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, buffer_.data(), (int)buffer_.size(), MPI_DOUBLE,
                                MPI_SUM, grid.comm));
