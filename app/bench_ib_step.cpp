@@ -11,12 +11,12 @@
 // Two references are timed before the scenes in the same run, in alternation: a bare periodic
 // Stokes solve by FFT (StokesSolver, random zero-mean forcing) on the same grid, and outside our
 // code FFTW alone doing three real-to-complex and three complex-to-real transforms of the grid
-// (fftw_reference.hpp); the median ratio of the solve to the round before it is printed. -fft_threads applies to all.
-// Times are the maximum over ranks of each rank's median. Each configuration sets only
-// -fluid_solver and the -pressure_/-velocity_ pc_type (and for mg1, pfmg1, pfmg2 a Richardson
-// iteration of that many multigrid cycles per solve, as options/krylov_cycles.opts); other options
-// under those prefixes (e.g. -pressure_ksp_rtol) apply to every Krylov row. The scenes write to
-// -bench_output_dir (default /tmp/flagella_bench_ib_step).
+// (fftw_reference.hpp); the median ratio of the solve to the round before it is printed.
+// -fft_threads applies to all. Times are the maximum over ranks of each rank's median. Each
+// configuration sets only -fluid_solver and the -pressure_/-velocity_ pc_type (and for mg1, pfmg1,
+// pfmg2 a Richardson iteration of that many multigrid cycles per solve, as
+// options/krylov_cycles.opts); other options under those prefixes (e.g. -pressure_ksp_rtol) apply
+// to every Krylov row. The scenes write to -bench_output_dir (default /tmp/flagella_bench_ib_step).
 #include "fftw_reference.hpp"
 #include "fluid.hpp"
 #include "load_laws.hpp"
@@ -115,7 +115,7 @@ PetscErrorCode BareFftStokes(PetscInt solves, BareTimes &bare, std::array<PetscI
   PetscCall(FluidParamsFromOptions(PETSC_COMM_WORLD, nullptr, params));
   params.solver = FLUID_SOLVER_FFT;
   PetscCall(stokes.Create(g, params));
-  PetscCall(reference.Create(PETSC_COMM_WORLD, n, params.fft_threads));
+  PetscCall(reference.Create(PETSC_COMM_WORLD, n, params));
   PetscCall(stokes.Solve(f, u)); // warm-up
   for (PetscInt i = 0; i < solves; ++i) {
     double t;

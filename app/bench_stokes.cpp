@@ -6,9 +6,10 @@
 // ratios are to the FFT path of the same run, and the first row is the reference outside our code:
 // FFTW alone doing three real-to-complex and three complex-to-real transforms of the grid
 // (fftw_reference.hpp, median of 10 rounds). The FFT path's ratio to it is the median over 10
-// pairs of a reference round and a solve in alternation. -fft_threads applies to both. Krylov tolerances are the solver defaults (CG,
-// rtol 1e-8); each row sets its own -pressure_/-velocity_ PC options, other options under those
-// prefixes (e.g. -pressure_ksp_rtol) apply to every row.
+// pairs of a reference round and a solve in alternation. -fft_threads and -fft_plan_rigor apply
+// to both. Krylov tolerances are the solver defaults (CG, rtol 1e-8); each row sets its own
+// -pressure_/-velocity_ PC options, other options under those prefixes (e.g.
+// -pressure_ksp_rtol) apply to every row.
 #include "fftw_reference.hpp"
 #include "fluid.hpp"
 
@@ -86,7 +87,7 @@ bool Selected(const std::string &list, const char *name) {
   return list.find(std::string(",") + name + ",") != std::string::npos;
 }
 
-PetscErrorCode BenchGrid(PetscInt n, PetscInt threads, const std::string &list) {
+PetscErrorCode BenchGrid(PetscInt n, const FluidParams &fft, const std::string &list) {
   Grid g;
   Vec f, df, u;
   PetscRandom rnd;
@@ -112,7 +113,7 @@ PetscErrorCode BenchGrid(PetscInt n, PetscInt threads, const std::string &list) 
 
   FftwReference reference;
   std::vector<double> fftw_rounds;
-  PetscCall(reference.Create(PETSC_COMM_WORLD, {n, n, n}, threads));
+  PetscCall(reference.Create(PETSC_COMM_WORLD, {n, n, n}, fft));
   for (int i = 0; i < 10; ++i) {
     double t;
     PetscCall(reference.Round(t));
@@ -123,17 +124,16 @@ PetscErrorCode BenchGrid(PetscInt n, PetscInt threads, const std::string &list) 
                         "\nStokes solve, %" PetscInt_FMT "^3 cells, %d rank(s), %" PetscInt_FMT
                         " FFTW thread(s)\n"
                         "%-16s %9s %9s %8s %9s %8s  %-14s %-14s\n",
-                        n, size, threads, "solver", "setup s", "cold s", "/fft", "warm s", "/fft",
-                        "its cold p,u", "its warm p,u"));
+                        n, size, fft.fft_threads, "solver", "setup s", "cold s", "/fft", "warm s",
+                        "/fft", "its cold p,u", "its warm p,u"));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%-16s %9s %9.4f\n", "fftw 3r2c+3c2r", "-", fftw));
   for (const Config &cfg : configs) {
     if (!Selected(list, cfg.name)) continue;
     std::vector<std::string> names;
     PetscCall(SetPrefixedOptions("pressure_", cfg.options, names));
     PetscCall(SetPrefixedOptions("velocity_", cfg.options, names));
-    FluidParams params;
+    FluidParams params = fft;
     params.solver = cfg.type;
-    params.fft_threads = threads;
     StokesSolver stokes;
     PetscLogDouble setup, cold, warm;
     PetscCall(Timed(PETSC_COMM_WORLD, setup, [&]() { return stokes.Create(g, params); }));
@@ -176,7 +176,7 @@ PetscErrorCode BenchGrid(PetscInt n, PetscInt threads, const std::string &list) 
 } // namespace
 
 int main(int argc, char **argv) {
-  PetscInt sizes[8] = {64, 128}, nsizes = 8, threads = 1;
+  PetscInt sizes[8] = {64, 128}, nsizes = 8;
   char solvers[256] = "fft,cg+mg,cg+mg-galerkin,cg+boomeramg,cg+pfmg,cg+gamg";
   PetscBool set;
 
@@ -186,8 +186,6 @@ int main(int argc, char **argv) {
   PetscOptionsBegin(PETSC_COMM_WORLD, nullptr, "Stokes benchmark", "bench_stokes");
   PetscCall(PetscOptionsIntArray("-bench_n", "Grid sizes N (N^3 cells) to time", "bench_stokes",
                                  sizes, &nsizes, &set));
-  PetscCall(PetscOptionsInt("-fft_threads", "FFTW threads per rank", "bench_stokes", threads,
-                            &threads, nullptr));
   PetscCall(PetscOptionsString("-bench_solvers",
                                "Comma-separated rows to time: fft, cg+mg, cg+mg-galerkin, "
                                "cg+boomeramg, cg+pfmg, cg+gamg",
@@ -202,7 +200,9 @@ int main(int argc, char **argv) {
              "-bench_solvers: unknown row in %s (fft, cg+mg, cg+mg-galerkin, cg+boomeramg, "
              "cg+pfmg, cg+gamg)",
              solvers);
-  for (PetscInt i = 0; i < nsizes; ++i) PetscCall(BenchGrid(sizes[i], threads, list));
+  FluidParams fft; // -fft_threads, -fft_plan_rigor for the FFT path and the reference
+  PetscCall(FluidParamsFromOptions(PETSC_COMM_WORLD, nullptr, fft));
+  for (PetscInt i = 0; i < nsizes; ++i) PetscCall(BenchGrid(sizes[i], fft, list));
   PetscCall(PetscFinalize());
   return 0;
 }

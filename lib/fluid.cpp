@@ -17,6 +17,8 @@ namespace {
 const char *const solver_types[] = {"krylov", "fft", "FluidSolverType", "FLUID_SOLVER_", nullptr};
 const char *const time_schemes[] = {"backward_euler", "crank_nicolson", "FluidTimeScheme", "FLUID_",
                                     nullptr};
+const char *const plan_rigors[] = {"estimate",     "measure",   "patient",
+                                   "FftPlanRigor", "FFT_PLAN_", nullptr};
 } // namespace
 
 PetscErrorCode FluidParamsFromOptions(MPI_Comm comm, const char *prefix, FluidParams &params) {
@@ -37,6 +39,11 @@ PetscErrorCode FluidParamsFromOptions(MPI_Comm comm, const char *prefix, FluidPa
                              "FluidParams", params.advection, &params.advection, nullptr));
   PetscCall(PetscOptionsInt("-fft_threads", "FFTW threads per rank of -fluid_solver fft",
                             "FluidParams", params.fft_threads, &params.fft_threads, nullptr));
+  PetscCall(PetscOptionsEnum("-fft_plan_rigor",
+                             "How long FFTW searches for the fastest transforms at set-up "
+                             "(patient: seconds at 128^3, 10-20 % faster solves than measure)",
+                             "FluidParams", plan_rigors, (PetscEnum)params.fft_rigor,
+                             (PetscEnum *)&params.fft_rigor, nullptr));
   char wisdom[PETSC_MAX_PATH_LEN];
   PetscCall(PetscStrncpy(wisdom, params.fft_wisdom.c_str(), sizeof(wisdom)));
   PetscCall(PetscOptionsString("-fft_wisdom",

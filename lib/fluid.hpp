@@ -29,6 +29,10 @@ namespace flagella {
 
 enum FluidSolverType { FLUID_SOLVER_KRYLOV, FLUID_SOLVER_FFT };
 enum FluidTimeScheme { FLUID_BACKWARD_EULER, FLUID_CRANK_NICOLSON };
+// How hard FFTW searches for the fastest plans (FFTW_ESTIMATE, FFTW_MEASURE, FFTW_PATIENT).
+enum FftPlanRigor { FFT_PLAN_ESTIMATE, FFT_PLAN_MEASURE, FFT_PLAN_PATIENT };
+// The FFTW planner flag of a rigor.
+unsigned FftPlannerFlag(FftPlanRigor rigor);
 
 struct FluidParams {
   PetscReal mu = 1e-6;   // viscosity, g/(um s)
@@ -37,12 +41,13 @@ struct FluidParams {
   FluidTimeScheme time_scheme = FLUID_BACKWARD_EULER;
   PetscBool advection = PETSC_FALSE; // Navier-Stokes only: explicit centred u.grad u
   PetscInt fft_threads = 1;          // FFTW threads per rank
-  std::string fft_wisdom;            // FFTW wisdom file, read before planning and written after
+  FftPlanRigor fft_rigor = FFT_PLAN_PATIENT;
+  std::string fft_wisdom; // FFTW wisdom file, read before planning and written after
 };
 
 // Reads -fluid_mu, -fluid_rho (both > 0), -fluid_solver, -fluid_time_scheme, -fluid_advection,
-// -fft_threads (>= 1), -fft_wisdom under `prefix` (may be null). `params` holds the defaults on
-// input.
+// -fft_threads (>= 1), -fft_plan_rigor, -fft_wisdom under `prefix` (may be null). `params` holds
+// the defaults on input.
 PetscErrorCode FluidParamsFromOptions(MPI_Comm comm, const char *prefix, FluidParams &params);
 
 // Solves (sigma I - L) x = b for one scalar field with the parallel layout of grid.cell.
@@ -56,7 +61,8 @@ public:
   virtual PetscInt LastIterations() const { return 0; }
 };
 
-// The exact FFT solves of fluid_fft.cpp (FFTW directly, plans made once with FFTW_MEASURE);
+// The exact FFT solves of fluid_fft.cpp (FFTW directly, plans made once, by default with
+// FFTW_PATIENT);
 // shared by the solvers of one fluid model. Any number may be alive at once.
 class FftTransform;
 
@@ -79,8 +85,8 @@ PetscErrorCode KrylovPoissonSolverCreate(const Grid &grid, const char *prefix, P
 // Plans are never cleaned up globally: fftw_cleanup would invalidate every other solver's plans.
 void FftwInitialize();
 // The transforms read and write the Vecs' arrays directly; on several ranks they need the z-slab
-// layout of GridCreate (an error names the grid otherwise). Uses params.fft_threads threads and
-// params.fft_wisdom (when not empty).
+// layout of GridCreate (an error names the grid otherwise). Uses params.fft_threads threads,
+// params.fft_rigor and params.fft_wisdom (when not empty).
 PetscErrorCode FftTransformCreate(const Grid &grid, const FluidParams &params, FftTransform *&fft);
 PetscErrorCode FftTransformDestroy(FftTransform *&fft);
 PetscErrorCode FftPoissonSolverCreate(FftTransform *fft, PetscReal sigma,

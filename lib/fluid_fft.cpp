@@ -25,12 +25,13 @@
 //      complex numbers, 400 KB at 128^3) is in cache;
 //   3. per z-plane and component, the 2-d complex-to-real transform back into the output Vec.
 // Each number is read and written by FFTW about as often as by three plain 3-d transforms and
-// their inverses, with no copies. Plans are made once, with FFTW_MEASURE (FFTW keeps the wisdom
-// for the process, so a second solver of the same grid plans at once). On P ranks each owns a
-// z-slab (the layout GridCreate gives the DMDA) for stages 1 and 3, and FFTW's MPI transpose
-// moves the spectrum to y-slabs for stage 2 and back: two all-to-all exchanges per solve, the
-// same as FFTW's own distributed transforms with a transposed spectrum. -fft_threads threads
-// share stages 1 and 3 (FFTW threads) and the planes of stage 2 (OpenMP).
+// their inverses, with no copies. Plans are made once, by default with FFTW_PATIENT (FFTW keeps
+// the wisdom for the process, so a second solver of the same grid plans at once; -fft_wisdom
+// keeps it across runs). On P ranks each owns a z-slab (the layout GridCreate gives the DMDA)
+// for stages 1 and 3, and FFTW's MPI transpose moves the spectrum to y-slabs for stage 2 and
+// back: two all-to-all exchanges per solve, the same as FFTW's own distributed transforms with a
+// transposed spectrum. -fft_threads OpenMP threads share the planes of each stage (and FFTW
+// threads the transposes).
 #include "fluid.hpp"
 
 #include <fftw3-mpi.h>
@@ -42,6 +43,12 @@
 #include <vector>
 
 namespace flagella {
+
+unsigned FftPlannerFlag(FftPlanRigor rigor) {
+  return rigor == FFT_PLAN_ESTIMATE  ? FFTW_ESTIMATE
+         : rigor == FFT_PLAN_MEASURE ? FFTW_MEASURE
+                                     : FFTW_PATIENT;
+}
 
 void FftwInitialize() {
   static bool done = false;
@@ -121,7 +128,7 @@ __attribute__((target_clones("fma", "default"))) double RowEnergy(ptrdiff_t n,
 
 class FftTransform {
 public:
-  PetscErrorCode Create(const Grid &grid, PetscInt threads, const std::string &wisdom);
+  PetscErrorCode Create(const Grid &grid, const FluidParams &params);
   PetscErrorCode SolveScalar(PetscReal sigma, Vec b, Vec x);
   PetscErrorCode SolveProjected(PetscReal sigma, PetscReal scale, Vec r, Vec u,
                                 FftInputMoments *moments);
@@ -154,18 +161,20 @@ private:
   int alignment_ = 0;               // fftw_alignment_of the real arrays the plans were made on
   Plans vector_, scalar_;           // H = 3 (made at Create), H = 1 (at first use)
   std::vector<Symbols> symbols_;    // x (k_x < ncx), y, z
+  unsigned flags_ = FFTW_PATIENT;   // planner rigor
   std::string wisdom_;              // FFTW wisdom file, or empty
 };
 
-PetscErrorCode FftTransform::Create(const Grid &grid, PetscInt threads, const std::string &wisdom) {
+PetscErrorCode FftTransform::Create(const Grid &grid, const FluidParams &params) {
   PetscMPIInt size;
   PetscFunctionBeginUser;
-  PetscCheck(threads >= 1, grid.comm, PETSC_ERR_ARG_OUTOFRANGE,
-             "-fft_threads: need at least 1 thread, got %" PetscInt_FMT, threads);
+  PetscCheck(params.fft_threads >= 1, grid.comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-fft_threads: need at least 1 thread, got %" PetscInt_FMT, params.fft_threads);
   FftwInitialize();
   grid_ = &grid;
-  threads_ = threads;
-  wisdom_ = wisdom;
+  threads_ = params.fft_threads;
+  flags_ = FftPlannerFlag(params.fft_rigor);
+  wisdom_ = params.fft_wisdom;
   PetscCallMPI(MPI_Comm_size(grid.comm, &size));
   parallel_ = size > 1;
   const PetscInt nx = grid.n[0], ny = grid.n[1], nz = grid.n[2];
@@ -225,29 +234,28 @@ PetscErrorCode FftTransform::MakePlans(int H, Plans &plans) {
   const fftw_iodim slab_to_real[2] = {{ny, H * ncx, H * nx}, {nx, 1, H}};
   const fftw_iodim to_components[1] = {{H, 1, ncx}}, from_components[1] = {{H, ncx, 1}};
   plans.xy_forward =
-      fftw_plan_guru_dft_r2c(2, real_to_slab, 1, to_components, scratch, slabs_, FFTW_MEASURE);
+      fftw_plan_guru_dft_r2c(2, real_to_slab, 1, to_components, scratch, slabs_, flags_);
   plans.xy_backward =
-      fftw_plan_guru_dft_c2r(2, slab_to_real, 1, from_components, slabs_, scratch, FFTW_MEASURE);
+      fftw_plan_guru_dft_c2r(2, slab_to_real, 1, from_components, slabs_, scratch, flags_);
   fftw_free(scratch);
   // Stage 2: one plane's H ncx columns of N_z, in place.
   fftw_complex *plane = parallel_ ? planes_ : slabs_;
   const int zs = parallel_ ? H * ncx : H * ny * ncx;
   const fftw_iodim along_z[1] = {{nz, zs, zs}}, columns[1] = {{H * ncx, 1, 1}};
-  plans.z_forward =
-      fftw_plan_guru_dft(1, along_z, 1, columns, plane, plane, FFTW_FORWARD, FFTW_MEASURE);
+  plans.z_forward = fftw_plan_guru_dft(1, along_z, 1, columns, plane, plane, FFTW_FORWARD, flags_);
   plans.z_backward =
-      fftw_plan_guru_dft(1, along_z, 1, columns, plane, plane, FFTW_BACKWARD, FFTW_MEASURE);
+      fftw_plan_guru_dft(1, along_z, 1, columns, plane, plane, FFTW_BACKWARD, flags_);
   bool ok = plans.xy_forward && plans.xy_backward && plans.z_forward && plans.z_backward;
   if (parallel_) {
     fftw_plan_with_nthreads((int)threads_);
     double *slabs = reinterpret_cast<double *>(slabs_),
            *planes = reinterpret_cast<double *>(planes_);
-    plans.to_y = fftw_mpi_plan_many_transpose(nz, ny, 2 * H * ncx, FFTW_MPI_DEFAULT_BLOCK,
-                                              FFTW_MPI_DEFAULT_BLOCK, slabs, planes, grid_->comm,
-                                              FFTW_MEASURE);
-    plans.to_z = fftw_mpi_plan_many_transpose(ny, nz, 2 * H * ncx, FFTW_MPI_DEFAULT_BLOCK,
-                                              FFTW_MPI_DEFAULT_BLOCK, planes, slabs, grid_->comm,
-                                              FFTW_MEASURE);
+    plans.to_y =
+        fftw_mpi_plan_many_transpose(nz, ny, 2 * H * ncx, FFTW_MPI_DEFAULT_BLOCK,
+                                     FFTW_MPI_DEFAULT_BLOCK, slabs, planes, grid_->comm, flags_);
+    plans.to_z =
+        fftw_mpi_plan_many_transpose(ny, nz, 2 * H * ncx, FFTW_MPI_DEFAULT_BLOCK,
+                                     FFTW_MPI_DEFAULT_BLOCK, planes, slabs, grid_->comm, flags_);
     ok = ok && plans.to_y && plans.to_z;
   }
   PetscCheck(ok, grid_->comm, PETSC_ERR_LIB,
@@ -408,7 +416,7 @@ private:
 PetscErrorCode FftTransformCreate(const Grid &grid, const FluidParams &params, FftTransform *&fft) {
   PetscFunctionBeginUser;
   fft = new FftTransform;
-  PetscCall(fft->Create(grid, params.fft_threads, params.fft_wisdom));
+  PetscCall(fft->Create(grid, params));
   PetscFunctionReturn(0);
 }
 
