@@ -37,11 +37,13 @@ PetscErrorCode FluidParamsFromOptions(MPI_Comm comm, const char *prefix, FluidPa
   PetscCall(PetscOptionsBool("-fluid_advection",
                              "Navier-Stokes: include the explicit advection term rho u.grad u",
                              "FluidParams", params.advection, &params.advection, nullptr));
-  PetscCall(PetscOptionsInt("-fft_threads", "FFTW threads per rank of -fluid_solver fft",
+  PetscCall(PetscOptionsInt("-fft_threads",
+                            "Threads per rank of -fluid_solver fft (OpenMP over grid planes, "
+                            "FFTW's in the MPI transposes)",
                             "FluidParams", params.fft_threads, &params.fft_threads, nullptr));
   PetscCall(PetscOptionsEnum("-fft_plan_rigor",
                              "How long FFTW searches for the fastest transforms at set-up "
-                             "(patient: seconds at 128^3, 10-20 % faster solves than measure)",
+                             "(patient: seconds at 128^3, 5-20 % faster solves than measure)",
                              "FluidParams", plan_rigors, (PetscEnum)params.fft_rigor,
                              (PetscEnum *)&params.fft_rigor, nullptr));
   char wisdom[PETSC_MAX_PATH_LEN];

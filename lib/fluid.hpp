@@ -40,7 +40,7 @@ struct FluidParams {
   FluidSolverType solver = FLUID_SOLVER_KRYLOV;
   FluidTimeScheme time_scheme = FLUID_BACKWARD_EULER;
   PetscBool advection = PETSC_FALSE; // Navier-Stokes only: explicit centred u.grad u
-  PetscInt fft_threads = 1;          // FFTW threads per rank
+  PetscInt fft_threads = 1;          // threads per rank of the FFT path
   FftPlanRigor fft_rigor = FFT_PLAN_PATIENT;
   std::string fft_wisdom; // FFTW wisdom file, read before planning and written after
 };

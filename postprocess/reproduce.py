@@ -150,7 +150,9 @@ def run(name, case, args):
                "-ts_dt", repr(args.dt),
                "-ts_max_time", repr(case["time"]), "-output_interval", repr(args.output_interval),
                "-max_strain", repr(args.max_strain), "-checkpoint_interval", "0.05",
-               "-output_dir", out]
+               "-output_dir", out,
+               # one plan per grid for every segment: a continuation repeats the run bit for bit
+               "-fft_wisdom", os.path.join(args.out, f"fftw_wisdom_{args.grid}")]
     if name.startswith("pair"):
         command += ["-ib_repulsion_distance", repr(args.repulsion_distance or max(0.04, h / 2)),
                     "-ib_repulsion_stiffness", repr(args.repulsion_stiffness)]

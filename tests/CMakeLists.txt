@@ -90,7 +90,9 @@ add_test(NAME bad_input COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bad_input_test.
   $<TARGET_FILE:flagella> ${CMAKE_BINARY_DIR}/bad_input WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME blowup_stop COMMAND bash ${PROJECT_SOURCE_DIR}/tests/blowup_test.sh
   $<TARGET_FILE:flagella> ${CMAKE_BINARY_DIR}/blowup WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(bad_input blowup_stop PROPERTIES LABELS regression)
+add_test(NAME restart_process COMMAND bash ${PROJECT_SOURCE_DIR}/tests/restart_process_test.sh
+  $<TARGET_FILE:flagella> ${CMAKE_BINARY_DIR}/restart_process WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(bad_input blowup_stop restart_process PROPERTIES LABELS regression)
 
 flagella_add_executable(test_fluid_output test_fluid_output.cpp)
 flagella_add_test(fluid_output EXE test_fluid_output LABELS unit)
