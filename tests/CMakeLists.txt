@@ -92,7 +92,9 @@ add_test(NAME blowup_stop COMMAND bash ${PROJECT_SOURCE_DIR}/tests/blowup_test.s
   $<TARGET_FILE:flagella> ${CMAKE_BINARY_DIR}/blowup WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME restart_process COMMAND bash ${PROJECT_SOURCE_DIR}/tests/restart_process_test.sh
   $<TARGET_FILE:flagella> ${CMAKE_BINARY_DIR}/restart_process WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(bad_input blowup_stop restart_process PROPERTIES LABELS regression)
+add_test(NAME explicit_modes COMMAND bash ${PROJECT_SOURCE_DIR}/tests/explicit_modes_test.sh
+  $<TARGET_FILE:explicit_modes> ${CMAKE_BINARY_DIR}/explicit_modes WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(bad_input blowup_stop restart_process explicit_modes PROPERTIES LABELS regression)
 
 flagella_add_executable(test_fluid_output test_fluid_output.cpp)
 flagella_add_test(fluid_output EXE test_fluid_output LABELS unit)
