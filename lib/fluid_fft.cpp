@@ -35,6 +35,7 @@
 #include "fluid.hpp"
 
 #include <fftw3-mpi.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -260,9 +261,11 @@ PetscErrorCode FftTransform::MakePlans(int H, Plans &plans) {
   }
   PetscCheck(ok, grid_->comm, PETSC_ERR_LIB,
              "FFTW could not plan the transforms of a %d x %d x %d grid", nx, ny, nz);
-  if (!wisdom_.empty()) { // written whole, then renamed over the old file
+  // The wisdom is written whole under a name of this process, then renamed over the old file, so
+  // that runs at once may share it.
+  if (!wisdom_.empty()) {
     if (parallel_) fftw_mpi_gather_wisdom(grid_->comm);
-    const std::string part = wisdom_ + ".part";
+    const std::string part = wisdom_ + ".part" + std::to_string(getpid());
     if (rank == 0)
       PetscCheck(fftw_export_wisdom_to_filename(part.c_str()) &&
                      std::rename(part.c_str(), wisdom_.c_str()) == 0,
