@@ -78,7 +78,7 @@ struct Symbols {
 
 // The row kernels of the pointwise pass, over k_x in [first, n) of one (k_y, k_z) row with
 // interleaved complex values, as free functions with restrict pointers so that they vectorize
-// (and get an AVX2/FMA clone where the processor has one). Scalar: X = norm B / (sigma + k2).
+// (and get an AVX/FMA clone where the processor has one). Scalar: X = norm B / (sigma + k2).
 // Projected: U_a = factor (R_a + g_a t), t = -sum_b conj(g_b) R_b / k2, factor = norm / (sigma +
 // k2), with one division for both.
 __attribute__((target_clones("fma", "default"))) void ScalarRow(ptrdiff_t first, ptrdiff_t n,
