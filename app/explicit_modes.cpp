@@ -14,7 +14,8 @@
 // rod within 2 D, D = -ib_repulsion_distance), and its largest node. Nothing is time stepped;
 // the output directory receives what Simulation::Setup writes. One rank. With -modes_stage_dt
 // dt1,dt2,... it also finds, for a split type, the eigenvalue of largest modulus of the stage
-// operator (I - gamma dt J_L)^{-1} dt J_E of a W-method (J_L from the TS's IJacobian, LU).
+// operator (I - gamma dt J_L)^{-1} dt J_E of a W-method (J_L from the TS's IJacobian, LU), and
+// by a second iteration shifted by that eigenvalue, the one at the other end of the spectrum.
 #include "simulation.hpp"
 
 #include <petscts.h>
@@ -150,10 +151,20 @@ PetscErrorCode Run(PetscInt iterations, PetscReal eps, const std::vector<PetscRe
       PetscFunctionReturn(0);
     };
     PetscCall(PowerIteration(iterations, v, w, stage, modulus, rayleigh));
+    // The other end of the spectrum: the same iteration on S - rayleigh I.
+    PetscReal shifted_modulus = 0, shifted = 0;
+    const auto shifted_stage = [&](Vec x, Vec y) -> PetscErrorCode {
+      PetscFunctionBeginUser;
+      PetscCall(stage(x, y));
+      PetscCall(VecAXPY(y, -rayleigh, x));
+      PetscFunctionReturn(0);
+    };
+    PetscCall(PowerIteration(iterations, v, w, shifted_stage, shifted_modulus, shifted));
     PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                           "stage operator at dt = %.3e s (gamma %.4f): largest |mu| = %.4f "
-                          "(Rayleigh quotient %+.4f)\n",
-                          (double)dt, (double)gamma, (double)modulus, (double)rayleigh));
+                          "(Rayleigh quotient %+.4f); at the other end mu = %+.4f\n",
+                          (double)dt, (double)gamma, (double)modulus, (double)rayleigh,
+                          (double)(shifted + rayleigh)));
   }
   if (!stage_dt.empty()) PetscCall(KSPDestroy(&ksp));
   for (Vec *x : {&E0, &E1, &Yp, &v, &w, &zero, &jv}) PetscCall(VecDestroy(x));
