@@ -169,8 +169,6 @@ private:
 PetscErrorCode FftTransform::Create(const Grid &grid, const FluidParams &params) {
   PetscMPIInt size;
   PetscFunctionBeginUser;
-  PetscCheck(params.fft_threads >= 1, grid.comm, PETSC_ERR_ARG_OUTOFRANGE,
-             "-fft_threads: need at least 1 thread, got %" PetscInt_FMT, params.fft_threads);
   FftwInitialize();
   grid_ = &grid;
   threads_ = params.fft_threads;
