@@ -132,6 +132,11 @@ PetscErrorCode CouplingParamsFromOptions(MPI_Comm comm, CouplingParams &params) 
   PetscCall(PetscOptionsReal(
       "-ib_repulsion_stiffness", "Stiffness c_r of the repulsion between rods (g/s^2), eq. 28",
       "IBCoupling", params.repulsion.stiffness, &params.repulsion.stiffness, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-ib_repulsion_jacobian_reach",
+      "Rod pairs closer than this many D enter the implicit part of a split step with the "
+      "repulsion's stiffness at contact (1: only pairs in contact, with the exact derivative)",
+      "IBCoupling", params.repulsion.jacobian_reach, &params.repulsion.jacobian_reach, nullptr));
   PetscCall(PetscOptionsReal("-ib_local_mobility_scale",
                              "Factor on the measured local mobility of the implicitly integrated "
                              "part (implicit TS types); larger is more stable, less accurate",
@@ -150,6 +155,9 @@ PetscErrorCode CouplingParamsFromOptions(MPI_Comm comm, CouplingParams &params) 
   PetscCheck(params.local_mobility_scale > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-ib_local_mobility_scale must be positive, got %g",
              (double)params.local_mobility_scale);
+  PetscCheck(params.repulsion.jacobian_reach >= 1, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-ib_repulsion_jacobian_reach must be at least 1 (a multiple of D), got %g",
+             params.repulsion.jacobian_reach);
   PetscCheck(params.repulsion.stiffness >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-ib_repulsion_stiffness must be non-negative, got %g", params.repulsion.stiffness);
   PetscFunctionReturn(0);

@@ -1,5 +1,6 @@
 #include "repulsion.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <unordered_map>
@@ -15,11 +16,12 @@ std::int64_t CellKey(long i, long j, long k) {
 }
 
 // Calls visit(k, l, r = X_k - X_l, d = |r|, c = c_r times the mean spacing) for every pair
-// of nodes k < l of different rods with 0 < d < D.
+// of nodes k < l of different rods with 0 < d < D (times reach).
 template <typename Visit>
 long ForEachPair(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
-                 const std::vector<int> &rod, const std::vector<double> &ds, Visit visit) {
-  const double D = params.distance;
+                 const std::vector<int> &rod, const std::vector<double> &ds, Visit visit,
+                 double reach = 1) {
+  const double D = reach * params.distance;
   std::unordered_map<std::int64_t, std::vector<int>> cells;
   auto cell_of = [D](const Eigen::Vector3d &x) {
     return Eigen::Vector3i((int)std::floor(x[0] / D), (int)std::floor(x[1] / D),
@@ -69,13 +71,16 @@ void RepulsionJacobian(const RepulsionParams &params, const std::vector<Eigen::V
                        std::vector<CrossRodBlock> &blocks) {
   const double D = params.distance;
   blocks.clear();
-  ForEachPair(params, X, rod, ds, [&](int k, int l, const Eigen::Vector3d &r, double d, double c) {
-    // f_k = c (1/d - 1/D) r: d f_k/d r = c ((1/d - 1/D) I - r r^T / d^3), r = X_k - X_l.
-    const Eigen::Matrix3d A =
-        c * ((1 / d - 1 / D) * Eigen::Matrix3d::Identity() - r * r.transpose() / (d * d * d));
+  const auto visit = [&](int k, int l, const Eigen::Vector3d &r, double d, double c) {
+    // f_k = c (1/d - 1/D) r: d f_k/d r = c ((1/d - 1/D) I - r r^T / d^3), r = X_k - X_l; at
+    // d >= D its limit from inside, -c r r^T / (d^2 D).
+    const Eigen::Matrix3d rr = r * r.transpose() / (d * d);
+    Eigen::Matrix3d A = -c / D * rr;
+    if (d < D) A += c * (1 / d - 1 / D) * (Eigen::Matrix3d::Identity() - rr);
     blocks.push_back({k, l, -A}); // d f_k/d X_l
     blocks.push_back({l, k, -A}); // d f_l/d X_k (f_l = -f_k, d r/d X_k = I)
-  });
+  };
+  ForEachPair(params, X, rod, ds, visit, std::max(1.0, params.jacobian_reach));
 }
 
 } // namespace flagella

@@ -161,6 +161,17 @@ PetscErrorCode Simulation::SetupTimeStepper() {
   PetscCall(TSSetPreStep(ts_, PreStep));
   PetscCall(TSSetPostStep(ts_, PostStep));
   PetscCall(TSMonitorSet(ts_, Monitor, this, nullptr));
+  // The linear systems of the implicit types are small and sparse (7 unknowns a node): LU of
+  // the IJacobian as the preconditioner by default, so GMRES converges in one iteration when the
+  // operator is that matrix (-pc_type chooses another; with -snes_mf_operator the operator is
+  // the whole G).
+  SNES snes;
+  KSP ksp;
+  PC pc;
+  PetscCall(TSGetSNES(ts_, &snes));
+  PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(KSPGetPC(ksp, &pc));
+  PetscCall(PCSetType(pc, PCLU));
   PetscCall(TSSetFromOptions(ts_));
   PetscReal dt;
   PetscCall(TSGetTimeStep(ts_, &dt));
@@ -177,7 +188,7 @@ PetscErrorCode Simulation::SetupTimeStepper() {
   if (split_) {
     drag_problem_.rods = &rods_;
     drag_problem_.drag = &drag_;
-    drag_problem_.function = LocalRate;
+    drag_problem_.function = OwnRate;
     drag_problem_.context = this;
     PetscCall(LocalDragCreateJacobian(PETSC_COMM_SELF, drag_problem_));
     // The system matrix: the within-rod pattern of L's Jacobian plus the blocks of loads
@@ -366,15 +377,24 @@ PetscErrorCode Simulation::RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void
 // Rosenbrock types assume that the implicit part depends on t weakly; they lose an order
 // otherwise).
 PetscErrorCode Simulation::LocalRate(void *ctx, PetscReal t, Vec Y, Vec L) {
-  auto *sim = static_cast<Simulation *>(ctx);
+  return static_cast<Simulation *>(ctx)->Rate(t, Y, L, true);
+}
+
+// L without the loads between rods: what the coloring differentiates, within each rod
+// (IJacobian adds the loads between rods).
+PetscErrorCode Simulation::OwnRate(void *ctx, PetscReal t, Vec Y, Vec L) {
+  return static_cast<Simulation *>(ctx)->Rate(t, Y, L, false);
+}
+
+PetscErrorCode Simulation::Rate(PetscReal t, Vec Y, Vec L, bool between) {
   PetscFunctionBeginUser;
-  if (sim->params_.model == FLUID_MODEL_NONE) {
-    PetscCall(LocalDragRHS(sim->rods_, sim->drag_, t, Y, L));
+  if (params_.model == FLUID_MODEL_NONE) {
+    PetscCall(LocalDragRHS(rods_, drag_, t, Y, L));
   } else {
-    PetscCall(RodStateGetNodes(sim->rods_, Y, sim->local_nodes_));
-    sim->coupling_.LawLoads(t, sim->local_nodes_, sim->local_loads_, sim->between_loads_);
-    PetscCall(LocalDragRates(sim->rods_, sim->drag_, t, sim->local_nodes_, sim->local_loads_, L,
-                             &sim->between_loads_));
+    PetscCall(RodStateGetNodes(rods_, Y, local_nodes_));
+    coupling_.LawLoads(t, local_nodes_, local_loads_, between_loads_);
+    PetscCall(LocalDragRates(rods_, drag_, t, local_nodes_, local_loads_, L,
+                             between ? &between_loads_ : nullptr));
   }
   PetscFunctionReturn(0);
 }
@@ -398,8 +418,9 @@ PetscErrorCode Simulation::IJacobian(TS, PetscReal t, Vec Y, Vec, PetscReal shif
   PetscCall(MatAXPY(B, -1, J, SUBSET_NONZERO_PATTERN));
   PetscCall(MatShift(B, shift));
   if (sim->params_.model == FLUID_MODEL_STOKES) {
-    // - d L_X/d X for nodes on different rods: the slip mobility of the row's node (loads
-    // between rods move by the slip alone) times d f/d X.
+    // - d L_X/d X of the loads between rods: the slip mobility of the row's node (loads
+    // between rods move by the slip alone) times d f_k/d X_l, and times the self block
+    // d f_k/d X_k = -d f_k/d X_l of each pair (RepulsionJacobian).
     const RodSet &rods = sim->rods_;
     std::vector<CrossRodBlock> &blocks = sim->cross_blocks_;
     PetscCall(RodStateGetNodes(rods, Y, sim->local_nodes_));
@@ -409,10 +430,12 @@ PetscErrorCode Simulation::IJacobian(TS, PetscReal t, Vec Y, Vec, PetscReal shif
       while (r + 1 < rods.rods.size() && rods.offset[r + 1] <= b.k) ++r;
       if (b.k == rods.offset[r]) continue; // a motor node does not move
       const PetscReal mobility = 1 / (sim->drag_.zeta_t * rods.rods[r].ds);
-      const Eigen::Matrix<PetscScalar, 3, 3, Eigen::RowMajor> value = -mobility * b.dfdx;
+      const Eigen::Matrix<PetscScalar, 3, 3, Eigen::RowMajor> value = -mobility * b.dfdx,
+                                                              self = -value;
       PetscInt rows[3], cols[3];
       for (int c = 0; c < 3; ++c) rows[c] = kRodNodeDof * b.k + c, cols[c] = kRodNodeDof * b.l + c;
       PetscCall(MatSetValues(B, 3, rows, 3, cols, value.data(), ADD_VALUES));
+      PetscCall(MatSetValues(B, 3, rows, 3, rows, self.data(), ADD_VALUES));
     }
     PetscCall(MatAssemblyBegin(B, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(B, MAT_FINAL_ASSEMBLY));

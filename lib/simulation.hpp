@@ -67,6 +67,8 @@ public:
 private:
   static PetscErrorCode RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void *ctx);
   static PetscErrorCode LocalRate(void *ctx, PetscReal t, Vec Y, Vec L);
+  static PetscErrorCode OwnRate(void *ctx, PetscReal t, Vec Y, Vec L);
+  PetscErrorCode Rate(PetscReal t, Vec Y, Vec L, bool between);
   static PetscErrorCode IFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, Vec F, void *ctx);
   static PetscErrorCode IJacobian(TS ts, PetscReal t, Vec Y, Vec Ydot, PetscReal shift, Mat A,
                                   Mat B, void *ctx);

@@ -81,6 +81,7 @@ TEST(Repulsion, JacobianMatchesCentredDifferences) {
     ds[k] = 0.02 + 0.01 * rod[k];
   }
   RepulsionParams params;
+  params.jacobian_reach = 1; // the exact Jacobian: pairs in contact only
   std::vector<CrossRodBlock> blocks;
   RepulsionJacobian(params, X, rod, ds, blocks);
   ASSERT_GT(blocks.size(), 20u);
@@ -114,6 +115,48 @@ TEST(Repulsion, JacobianMatchesCentredDifferences) {
     }
     EXPECT_LT((fd - self[k]).norm(), 1e-5 * scale) << "node " << k;
   }
+}
+
+TEST(Repulsion, JacobianAnticipatesContactWithinItsReach) {
+  // Two nodes of different rods at distances d around D: within D the blocks are the exact
+  // derivative (as above); in [D, reach D) the pair is listed with the derivative of the
+  // spring just inside D along the line of centres, and nothing across it; beyond reach D, or
+  // with reach 1, it is not listed.
+  RepulsionParams params;
+  const double D = params.distance;
+  const Vector3d e = Vector3d(1, 2, -2) / 3;
+  const std::vector<int> rod = {0, 1};
+  const std::vector<double> ds = {0.02, 0.03};
+  const auto blocks_at = [&](double d, double reach) {
+    params.jacobian_reach = reach;
+    std::vector<CrossRodBlock> blocks;
+    RepulsionJacobian(params, {Vector3d(1, 1, 1), Vector3d(1, 1, 1) - d * e}, rod, ds, blocks);
+    return blocks;
+  };
+  // d f_0/d X_1 by centred differences just inside D.
+  const std::vector<Vector3d> X = {Vector3d(1, 1, 1), Vector3d(1, 1, 1) - D * (1 - 1e-6) * e};
+  const double eps = 1e-10;
+  Eigen::Matrix3d inside;
+  for (int c = 0; c < 3; ++c) {
+    std::vector<Vector3d> plus = X, minus = X, fp(2, Vector3d::Zero()), fm(2, Vector3d::Zero());
+    plus[1][c] += eps, minus[1][c] -= eps;
+    AddRepulsion(params, plus, rod, ds, fp);
+    AddRepulsion(params, minus, rod, ds, fm);
+    inside.col(c) = (fp[0] - fm[0]) / (2 * eps);
+  }
+  const double c_r = params.stiffness * 0.5 * (ds[0] + ds[1]);
+  EXPECT_NEAR((inside - c_r / D * e * e.transpose()).norm(), 0, 1e-4 * c_r / D);
+  for (double d : {1.0001 * D, 1.5 * D, 1.99 * D}) {
+    const auto blocks = blocks_at(d, 2);
+    ASSERT_EQ(blocks.size(), 2u) << "d = " << d / D << " D";
+    EXPECT_EQ(blocks[0].k, 0);
+    EXPECT_EQ(blocks[0].l, 1);
+    EXPECT_LT((blocks[0].dfdx - inside).norm(), 1e-4 * c_r / D) << "d = " << d / D << " D";
+    EXPECT_LT((blocks[1].dfdx - inside).norm(), 1e-4 * c_r / D) << "d = " << d / D << " D";
+  }
+  EXPECT_TRUE(blocks_at(2.01 * D, 2).empty());
+  EXPECT_TRUE(blocks_at(1.01 * D, 1).empty());
+  EXPECT_EQ(blocks_at(0.99 * D, 1).size(), 2u);
 }
 
 } // namespace
