@@ -6,6 +6,7 @@ add_library(flagella_core
   poisson_krylov.cpp
   ib_transfer.cpp
   repulsion.cpp
+  near_field.cpp
   vtk_output.cpp
   fluid_output.cpp
   load_laws.cpp

@@ -69,6 +69,8 @@ private:
   NavierStokes stepper_;
 };
 
+const char *const ContactMobilityTypes[] = {"slip", "near_field", "ContactMobility",
+                                            "CONTACT_MOBILITY_", nullptr};
 const char *const MotorReactionTypes[] = {"absorb", "spread", "MotorReaction", "MOTOR_REACTION_",
                                           nullptr};
 
@@ -114,6 +116,7 @@ PetscErrorCode NavierStokesModelCreate(const Grid &grid, const FluidParams &para
 
 PetscErrorCode CouplingParamsFromOptions(MPI_Comm comm, CouplingParams &params) {
   PetscEnum reaction = (PetscEnum)params.motor_reaction;
+  PetscEnum contact = (PetscEnum)params.contact_mobility;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Generalized IB coupling", "IB");
   PetscCall(PetscOptionsInt("-ib_kernel_width",
@@ -133,17 +136,27 @@ PetscErrorCode CouplingParamsFromOptions(MPI_Comm comm, CouplingParams &params) 
       "-ib_repulsion_stiffness", "Stiffness c_r of the repulsion between rods (g/s^2), eq. 28",
       "IBCoupling", params.repulsion.stiffness, &params.repulsion.stiffness, nullptr));
   PetscCall(PetscOptionsReal(
+      "-ib_repulsion_jacobian_steps",
+      "Rod pairs that close within this many steps at their current rate enter the implicit part "
+      "of a split step with the repulsion's stiffness at contact (0: pairs in contact only)",
+      "IBCoupling", params.repulsion.jacobian_steps, &params.repulsion.jacobian_steps, nullptr));
+  PetscCall(PetscOptionsReal(
       "-ib_repulsion_jacobian_reach",
-      "Rod pairs closer than this many D enter the implicit part of a split step with the "
-      "repulsion's stiffness at contact (1: only pairs in contact, with the exact derivative)",
-      "IBCoupling", params.repulsion.jacobian_reach, &params.repulsion.jacobian_reach, nullptr));
+      "... if they are closer than this many D (-ib_repulsion_jacobian_steps)", "IBCoupling",
+      params.repulsion.jacobian_reach, &params.repulsion.jacobian_reach, nullptr));
   PetscCall(PetscOptionsReal("-ib_local_mobility_scale",
                              "Factor on the measured local mobility of the implicitly integrated "
                              "part (implicit TS types); larger is more stable, less accurate",
                              "IBCoupling", params.local_mobility_scale,
                              &params.local_mobility_scale, nullptr));
+  PetscCall(PetscOptionsEnum(
+      "-ib_contact_mobility",
+      "What the implicit part of a split step moves the repulsion between rods by: slip (the "
+      "slip law alone) or near_field (also the fluid's near-field mobility within the kernel)",
+      "IBCoupling", ContactMobilityTypes, contact, &contact, nullptr));
   PetscOptionsEnd();
   params.motor_reaction = (MotorReaction)reaction;
+  params.contact_mobility = (ContactMobility)contact;
   PetscCheck(params.kernel_width >= 1, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-ib_kernel_width must be an integer >= 1, got %" PetscInt_FMT, params.kernel_width);
   PetscCheck(params.alpha > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
@@ -155,6 +168,9 @@ PetscErrorCode CouplingParamsFromOptions(MPI_Comm comm, CouplingParams &params) 
   PetscCheck(params.local_mobility_scale > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-ib_local_mobility_scale must be positive, got %g",
              (double)params.local_mobility_scale);
+  PetscCheck(params.repulsion.jacobian_steps >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-ib_repulsion_jacobian_steps must be non-negative, got %g",
+             params.repulsion.jacobian_steps);
   PetscCheck(params.repulsion.jacobian_reach >= 1, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-ib_repulsion_jacobian_reach must be at least 1 (a multiple of D), got %g",
              params.repulsion.jacobian_reach);
@@ -222,10 +238,11 @@ void IBCoupling::LawLoads(double t, const std::vector<RodNodes> &nodes,
   for (auto &law : laws_) law->AddLoads(*rods_, t, nodes, law->BetweenRods() ? between : loads);
 }
 
-void IBCoupling::CrossRodJacobian(double t, const std::vector<RodNodes> &nodes,
+void IBCoupling::CrossRodJacobian(double t, PetscReal dt, const std::vector<RodNodes> &nodes,
+                                  const std::vector<Eigen::Vector3d> *V,
                                   std::vector<CrossRodBlock> &blocks) {
   blocks.clear();
-  for (auto &law : laws_) law->AddCrossRodJacobian(*rods_, t, nodes, blocks);
+  for (auto &law : laws_) law->AddCrossRodJacobian(*rods_, t, nodes, V, dt, blocks);
 }
 
 PetscErrorCode IBCoupling::Evaluate(double t, PetscReal dt, std::vector<RodNodes> &nodes,
@@ -312,6 +329,57 @@ PetscErrorCode IBCoupling::LocalMobility(PetscReal ds, PetscReal *m_t, PetscReal
         (torque ? *m_r : *m_t) += value / (3 * offsets.size());
       }
   PetscCall(fluid_->ResetInitialGuess());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IBCoupling::MeasureNearField(NearFieldMobility *m, PetscReal *fit_error) {
+  const PetscReal h = grid_->h, reach = 2 * params_.kernel_width * h;
+  const std::array<Eigen::Vector3d, 3> offsets = {
+      Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.5, 0.5, 0.5), Eigen::Vector3d(0.25, 0.5, 0.75)};
+  const Eigen::Vector3d centre(grid_->length[0] / 2, grid_->length[1] / 2, grid_->length[2] / 2);
+  const int n = 9; // radii i R / 8
+  std::vector<double> rho(n), a(n, 0), c(n, 0);
+  PetscFunctionBeginUser;
+  PetscCheck(!fluid_->StateVelocity(), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONGSTATE,
+             "the near-field mobility is defined for the Stokes model only");
+  for (int i = 0; i < n; ++i) rho[i] = reach * i / (n - 1);
+  for (const Eigen::Vector3d &offset : offsets)
+    for (int dir = 0; dir < 3; ++dir) {
+      // A unit force at x0 along dir; probes at x0 +- rho_i e_d in each direction d.
+      const Eigen::Vector3d x0 = centre + h * offset;
+      std::vector<Eigen::Vector3d> X = {x0}, f = {Eigen::Vector3d::Unit(dir)},
+                                   nz = {Eigen::Vector3d::Zero()}, probes;
+      for (int i = 0; i < n; ++i)
+        for (int d = 0; d < 3; ++d)
+          for (int sign : {-1, 1}) probes.push_back(x0 + sign * rho[i] * Eigen::Vector3d::Unit(d));
+      PetscCall(transfer_.SpreadMeanFree(X, f, nz, fb_));
+      // Repeated from its own result until the probes settle, as in LocalMobility.
+      PetscCall(fluid_->ResetInitialGuess());
+      std::vector<Eigen::Vector3d> previous;
+      for (int repeat = 0; repeat < 100; ++repeat) {
+        PetscCall(fluid_->Velocity(fb_, 0, u_));
+        PetscCall(transfer_.Interpolate(u_, probes, U_, W_));
+        double change = 0, size = 0;
+        for (size_t p = 0; p < U_.size() && repeat > 0; ++p) {
+          change = std::max(change, (U_[p] - previous[p]).cwiseAbs().maxCoeff());
+          size = std::max(size, U_[p].cwiseAbs().maxCoeff());
+        }
+        if (repeat > 0 && change <= 1e-8 * size) break;
+        previous = U_;
+      }
+      for (int i = 0, p = 0; i < n; ++i)
+        for (int d = 0; d < 3; ++d)
+          for (int sign = 0; sign < 2; ++sign, ++p) {
+            // Along the force: c; normal to it: a (two directions of the three).
+            const double w = 1.0 / (2 * offsets.size() * 3);
+            if (d == dir)
+              c[i] += w * U_[p][dir];
+            else
+              a[i] += w / 2 * U_[p][dir];
+          }
+    }
+  PetscCall(fluid_->ResetInitialGuess());
+  *fit_error = FitNearField(reach, rho, a, c, *m);
   PetscFunctionReturn(0);
 }
 

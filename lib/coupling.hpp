@@ -19,6 +19,7 @@
 #include "fluid.hpp"
 #include "ib_transfer.hpp"
 #include "load_laws.hpp"
+#include "near_field.hpp"
 #include "rod.hpp"
 
 #include <memory>
@@ -52,6 +53,9 @@ PetscErrorCode NavierStokesModelCreate(const Grid &grid, const FluidParams &para
                                        std::unique_ptr<FluidModel> &model);
 
 enum MotorReaction { MOTOR_REACTION_ABSORB, MOTOR_REACTION_SPREAD };
+// What the implicit part of a split step moves loads between rods by: the slip alone, or the
+// slip plus the fluid's near-field mobility (near_field.hpp).
+enum ContactMobility { CONTACT_MOBILITY_SLIP, CONTACT_MOBILITY_NEAR_FIELD };
 
 struct CouplingParams {
   PetscInt kernel_width = 1; // m: delta width c = m h
@@ -63,10 +67,12 @@ struct CouplingParams {
   // (coiled turns and a neighbouring rod add mobility; two rods at 64^3 from the straight
   // start fail at dt = 2e-5 s with 1 and run with 2).
   PetscReal local_mobility_scale = 2;
+  ContactMobility contact_mobility = CONTACT_MOBILITY_NEAR_FIELD;
 };
 
 // Reads -ib_kernel_width, -ib_alpha, -ib_beta, -motor_reaction, -ib_repulsion_distance,
-// -ib_repulsion_stiffness, -ib_repulsion_jacobian_reach, -ib_local_mobility_scale (validated, errors name option and value).
+// -ib_repulsion_stiffness, -ib_repulsion_jacobian_reach, -ib_local_mobility_scale,
+// -ib_contact_mobility (validated, errors name option and value).
 PetscErrorCode CouplingParamsFromOptions(MPI_Comm comm, CouplingParams &params);
 
 // Rod node velocities, per rod.
@@ -90,9 +96,10 @@ public:
   // BetweenRods in `between` and the others in `loads`.
   void LawLoads(double t, const std::vector<RodNodes> &nodes, std::vector<RodLoads> &loads,
                 std::vector<RodLoads> &between);
-  // The blocks of every law's AddCrossRodJacobian (blocks is overwritten).
-  void CrossRodJacobian(double t, const std::vector<RodNodes> &nodes,
-                        std::vector<CrossRodBlock> &blocks);
+  // The blocks of every law's AddCrossRodJacobian (blocks is overwritten), with the node
+  // velocities V (over all rods in order, or null) and the step dt.
+  void CrossRodJacobian(double t, PetscReal dt, const std::vector<RodNodes> &nodes,
+                        const std::vector<Eigen::Vector3d> *V, std::vector<CrossRodBlock> &blocks);
   // The whole coupling at time t over a fluid step dt (see the file comment). `nodes` is
   // updated to have its motor nodes at their prescribed state.
   PetscErrorCode Evaluate(double t, PetscReal dt, std::vector<RodNodes> &nodes,
@@ -104,6 +111,10 @@ public:
   // the largest mobilities of loads that vary on the node scale, the scale of the stiff modes.
   // Needs a fluid without state (Stokes).
   PetscErrorCode LocalMobility(PetscReal ds, PetscReal *m_t, PetscReal *m_r);
+  // The near-field mobility M(r) of one point force within the kernel's reach 2 m h
+  // (near_field.hpp), averaged over three places in a cell and the three directions, and the
+  // largest deviation of its fit relative to M(0). Needs a fluid without state (Stokes).
+  PetscErrorCode MeasureNearField(NearFieldMobility *m, PetscReal *fit_error);
   // Ydot = G(t, Y) for the state Vec of rod.hpp: the Stokes model's ODE, or with a fluid
   // that has state, the velocities after its step dt from t.
   PetscErrorCode RHS(PetscReal t, PetscReal dt, Vec Y, Vec Ydot);

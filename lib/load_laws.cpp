@@ -20,9 +20,10 @@ void RepulsionLoadLaw::Gather(const RodSet &rods, const std::vector<RodNodes> &n
 
 void RepulsionLoadLaw::AddCrossRodJacobian(const RodSet &rods, double,
                                            const std::vector<RodNodes> &nodes,
+                                           const std::vector<Eigen::Vector3d> *V, double dt,
                                            std::vector<CrossRodBlock> &blocks) {
   Gather(rods, nodes);
-  RepulsionJacobian(params_, X_, rod_, ds_, blocks_);
+  RepulsionJacobian(params_, X_, rod_, ds_, blocks_, V, dt);
   blocks.insert(blocks.end(), blocks_.begin(), blocks_.end());
 }
 

@@ -25,8 +25,11 @@ public:
   virtual bool BetweenRods() const { return false; }
   // Appends d f_k/d X_l for node pairs on different rods (node indices over all rods in
   // order), for a law whose forces couple rods: the part of its Jacobian that the within-rod
-  // Jacobian of the implicit split misses (simulation.hpp). Laws within a rod add nothing.
+  // Jacobian of the implicit split misses (simulation.hpp). V (the nodes' velocities, over all
+  // rods in order, or null) and the step dt let it list pairs that the step can bring into
+  // interaction. Laws within a rod add nothing.
   virtual void AddCrossRodJacobian(const RodSet &, double, const std::vector<RodNodes> &,
+                                   const std::vector<Eigen::Vector3d> *, double,
                                    std::vector<CrossRodBlock> &) {}
 };
 
@@ -47,6 +50,7 @@ public:
   void AddLoads(const RodSet &rods, double t, const std::vector<RodNodes> &nodes,
                 std::vector<RodLoads> &loads) override;
   void AddCrossRodJacobian(const RodSet &rods, double t, const std::vector<RodNodes> &nodes,
+                           const std::vector<Eigen::Vector3d> *V, double dt,
                            std::vector<CrossRodBlock> &blocks) override;
   long LastPairs() const { return pairs_; }
 

@@ -68,10 +68,15 @@ long AddRepulsion(const RepulsionParams &params, const std::vector<Eigen::Vector
 
 void RepulsionJacobian(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
                        const std::vector<int> &rod, const std::vector<double> &ds,
-                       std::vector<CrossRodBlock> &blocks) {
-  const double D = params.distance;
+                       std::vector<CrossRodBlock> &blocks, const std::vector<Eigen::Vector3d> *V,
+                       double dt) {
+  const double D = params.distance, horizon = params.jacobian_steps * dt;
   blocks.clear();
   const auto visit = [&](int k, int l, const Eigen::Vector3d &r, double d, double c) {
+    if (d >= D && V) { // not in contact: listed if it closes within the horizon
+      const double rate = r.dot((*V)[k] - (*V)[l]) / d;
+      if (d + std::min(0.0, rate) * horizon >= D) return;
+    }
     // f_k = c (1/d - 1/D) r: d f_k/d r = c ((1/d - 1/D) I - r r^T / d^3), r = X_k - X_l; at
     // d >= D its limit from inside, -c r r^T / (d^2 D).
     const Eigen::Matrix3d rr = r * r.transpose() / (d * d);
@@ -80,7 +85,7 @@ void RepulsionJacobian(const RepulsionParams &params, const std::vector<Eigen::V
     blocks.push_back({k, l, -A}); // d f_k/d X_l
     blocks.push_back({l, k, -A}); // d f_l/d X_k (f_l = -f_k, d r/d X_k = I)
   };
-  ForEachPair(params, X, rod, ds, visit, std::max(1.0, params.jacobian_reach));
+  ForEachPair(params, X, rod, ds, visit, horizon > 0 ? std::max(1.0, params.jacobian_reach) : 1);
 }
 
 } // namespace flagella

@@ -19,8 +19,10 @@ namespace flagella {
 struct RepulsionParams {
   double distance = 0.04; // D (um)
   double stiffness = 200; // c_r (g/s^2)
-  // RepulsionJacobian lists the pairs closer than jacobian_reach D (see there).
-  double jacobian_reach = 2;
+  // RepulsionJacobian also lists the pairs not in contact that close within jacobian_steps
+  // steps at their current rate, up to jacobian_reach D apart (see there).
+  double jacobian_reach = 3;
+  double jacobian_steps = 2;
 };
 
 // Adds the repulsion point forces to f (one entry per node). rod[k] is the rod of node k,
@@ -35,15 +37,19 @@ struct CrossRodBlock {
   int k, l;
   Eigen::Matrix3d dfdx;
 };
-// The blocks d f_k/d X_l and d f_l/d X_k of every pair closer than jacobian_reach D (each pair's
-// force depends on X_k - X_l only, so d f_k/d X_k = -d f_k/d X_l: the self blocks are not
-// listed). A pair closer than D gets its exact derivative. A pair in [D, jacobian_reach D) is not
-// in contact: it gets the stiffness it takes on as it enters contact, the limit of the exact
-// derivative at d -> D from inside (-c/D along the line of centres, nothing across it). The
-// implicit part of a split step (simulation.hpp) then holds the springs that the step can
-// close, instead of meeting them explicitly; jacobian_reach = 1 gives the exact Jacobian.
+// The blocks d f_k/d X_l and d f_l/d X_k of every pair in contact (closer than D), with their
+// exact derivative (each pair's force depends on X_k - X_l only, so d f_k/d X_k = -d f_k/d X_l:
+// the self blocks are not listed). With jacobian_steps > 0 and the step dt, also every pair
+// closer than jacobian_reach D that closes within jacobian_steps steps at its current rate of
+// approach, d + min(0, d') jacobian_steps dt < D with d' = (V_k - V_l).(X_k - X_l) / d, given
+// the nodes' velocities V (without V: every pair closer than jacobian_reach D), with
+// the stiffness it takes on at contact (the limit of the exact derivative at d -> D from inside:
+// -c/D along the line of centres, nothing across it). The implicit part of a split step
+// (simulation.hpp) then holds the springs that the step can close instead of meeting them
+// explicitly; pairs that stay apart or separate keep their free motion.
 void RepulsionJacobian(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
                        const std::vector<int> &rod, const std::vector<double> &ds,
-                       std::vector<CrossRodBlock> &blocks);
+                       std::vector<CrossRodBlock> &blocks,
+                       const std::vector<Eigen::Vector3d> *V = nullptr, double dt = 0);
 
 } // namespace flagella

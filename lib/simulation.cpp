@@ -192,8 +192,13 @@ PetscErrorCode Simulation::SetupTimeStepper() {
     drag_problem_.context = this;
     PetscCall(LocalDragCreateJacobian(PETSC_COMM_SELF, drag_problem_));
     // The system matrix: the within-rod pattern of L's Jacobian plus the blocks of loads
-    // that couple rods, which come and go with the contacts.
-    PetscCall(MatDuplicate(drag_problem_.J, MAT_DO_NOT_COPY_VALUES, &jacobian_));
+    // between rods, which come and go with the contacts. Its pattern is made anew at every
+    // IJacobian (MatResetPreallocation), so that it, and LU's round-off, depend on the state
+    // alone: a restart continues bit for bit. Room for 48 nodes in a position row.
+    const PetscInt n = kRodNodeDof * rods_.NumNodes();
+    std::vector<PetscInt> nnz(n);
+    for (PetscInt i = 0; i < n; ++i) nnz[i] = 3 * kRodNodeDof + (i % kRodNodeDof < 3 ? 3 * 48 : 0);
+    PetscCall(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 0, nnz.data(), &jacobian_));
     PetscCall(MatSetOption(jacobian_, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
     PetscCall(VecDuplicate(Y_, &local_rate_));
     PetscCall(TSSetIFunction(ts_, nullptr, IFunction, this));
@@ -258,6 +263,18 @@ PetscErrorCode Simulation::SetupLocalMobility() {
                         "flagella: -ts_type %s integrates the local coupling implicitly: "
                         "mobility m_t = %.4g um/(g s), m_r = %.4g 1/(g um s)\n",
                         type, (double)drag_.mobility_t, (double)drag_.mobility_r));
+  if (rods_.rods.size() >= 2 && coupling_params_.contact_mobility == CONTACT_MOBILITY_NEAR_FIELD) {
+    PetscReal fit_error;
+    PetscCall(coupling_.MeasureNearField(&near_field_, &fit_error));
+    const Eigen::Vector3d D(coupling_params_.repulsion.distance, 0, 0);
+    const Eigen::Matrix3d M0 = near_field_.Fitted(Eigen::Vector3d::Zero()),
+                          MD = near_field_.Fitted(D);
+    PetscCall(PetscPrintf(comm_,
+                          "flagella: the repulsion moves the nodes within %.4g um also by the "
+                          "fluid's near field: M(0) = %.4g um/(g s), M(D) = %.4g along, %.4g "
+                          "across (fitted within %.2g of M(0))\n",
+                          near_field_.radius, M0(0, 0), MD(0, 0), MD(1, 1), (double)fit_error));
+  }
   PetscFunctionReturn(0);
 }
 
@@ -364,7 +381,7 @@ PetscErrorCode Simulation::RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void
     PetscCall(TSGetTimeStep(ts, &dt));
     PetscCall(sim->coupling_.RHS(t, dt, Y, Ydot));
     if (sim->split_) {
-      PetscCall(LocalRate(sim, t, Y, sim->local_rate_));
+      PetscCall(SplitRate(sim, t, Y, sim->local_rate_));
       PetscCall(VecAXPY(Ydot, -1, sim->local_rate_));
     }
   }
@@ -399,10 +416,73 @@ PetscErrorCode Simulation::Rate(PetscReal t, Vec Y, Vec L, bool between) {
   PetscFunctionReturn(0);
 }
 
+// L(t, Y): LocalRate with the near-field mobility of the loads between rods added
+// (near_field.hpp, -ib_contact_mobility near_field): they move every node within the kernel's
+// reach as the fluid near them does. IJacobian adds its Jacobian.
+PetscErrorCode Simulation::SplitRate(void *ctx, PetscReal t, Vec Y, Vec L) {
+  auto *sim = static_cast<Simulation *>(ctx);
+  PetscFunctionBeginUser;
+  PetscCall(LocalRate(ctx, t, Y, L));
+  if (sim->near_field_.radius == 0) PetscFunctionReturn(0);
+  // LocalRate left the nodes and the loads between rods of Y in local_nodes_, between_loads_.
+  sim->FlattenContact();
+  std::vector<Eigen::Vector3d> &V = sim->contact_V_;
+  V.assign(sim->contact_X_.size(), Eigen::Vector3d::Zero());
+  std::vector<int> sources;
+  for (int k = 0; k < (int)V.size(); ++k)
+    if (sim->contact_f_[k].squaredNorm() > 0) sources.push_back(k);
+  AddNearFieldVelocities(sim->near_field_, sim->contact_X_, sources, sim->contact_f_, V);
+  PetscScalar *l;
+  PetscCall(VecGetArray(L, &l));
+  for (size_t k = 0; k < V.size(); ++k)
+    if (!sim->IsMotorNode((PetscInt)k))
+      for (int c = 0; c < 3; ++c) l[kRodNodeDof * k + c] += V[k][c];
+  PetscCall(VecRestoreArray(L, &l));
+  PetscFunctionReturn(0);
+}
+
+// contact_X_, contact_f_: the nodes of local_nodes_ and the forces of between_loads_, over all
+// rods in order; the motor nodes' forces are zero unless they are spread (-motor_reaction).
+void Simulation::FlattenContact() {
+  contact_X_.clear(), contact_f_.clear();
+  const bool spread_motor = coupling_params_.motor_reaction == MOTOR_REACTION_SPREAD;
+  for (size_t r = 0; r < local_nodes_.size(); ++r)
+    for (size_t k = 0; k < local_nodes_[r].size(); ++k) {
+      contact_X_.push_back(local_nodes_[r].X[k]);
+      contact_f_.push_back(k > 0 || spread_motor ? between_loads_[r].f[k]
+                                                 : Eigen::Vector3d::Zero().eval());
+    }
+}
+
+// B -= d V/d X of the near-field velocity of SplitRate at the nodes in local_nodes_, from the
+// repulsion's blocks in cross_blocks_; the motor nodes do not move.
+PetscErrorCode Simulation::AddNearFieldJacobian(PetscReal t, Mat B) {
+  PetscFunctionBeginUser;
+  coupling_.LawLoads(t, local_nodes_, local_loads_, between_loads_);
+  FlattenContact();
+  const bool spread_motor = coupling_params_.motor_reaction == MOTOR_REACTION_SPREAD;
+  near_sources_.clear();
+  for (const CrossRodBlock &b : cross_blocks_)
+    if (spread_motor || !IsMotorNode(b.k)) near_sources_.push_back(b);
+  NearFieldJacobian(near_field_, contact_X_, contact_f_, near_sources_, near_blocks_);
+  for (const CrossRodBlock &b : near_blocks_) {
+    if (IsMotorNode(b.k)) continue;
+    const Eigen::Matrix<PetscScalar, 3, 3, Eigen::RowMajor> value = -b.dfdx;
+    PetscInt rows[3], cols[3];
+    for (int c = 0; c < 3; ++c) rows[c] = kRodNodeDof * b.k + c, cols[c] = kRodNodeDof * b.l + c;
+    PetscCall(MatSetValues(B, 3, rows, 3, cols, value.data(), ADD_VALUES));
+  }
+  PetscFunctionReturn(0);
+}
+
+bool Simulation::IsMotorNode(PetscInt k) const {
+  return std::binary_search(rods_.offset.begin(), rods_.offset.end() - 1, k);
+}
+
 // F(t, Y, Ydot) = Ydot - L(t, Y), the implicit part of the split.
 PetscErrorCode Simulation::IFunction(TS, PetscReal t, Vec Y, Vec Ydot, Vec F, void *ctx) {
   PetscFunctionBeginUser;
-  PetscCall(LocalRate(ctx, t, Y, F));
+  PetscCall(SplitRate(ctx, t, Y, F));
   PetscCall(VecAYPX(F, -1, Ydot));
   PetscFunctionReturn(0);
 }
@@ -414,9 +494,21 @@ PetscErrorCode Simulation::IJacobian(TS, PetscReal t, Vec Y, Vec, PetscReal shif
   PetscFunctionBeginUser;
   Mat J = sim->drag_problem_.J;
   PetscCall(LocalDragComputeJacobian(sim->drag_problem_, t, Y, J));
-  PetscCall(MatZeroEntries(B));
-  PetscCall(MatAXPY(B, -1, J, SUBSET_NONZERO_PATTERN));
-  PetscCall(MatShift(B, shift));
+  // B = shift I - J, on an empty pattern.
+  PetscCall(MatResetPreallocation(B));
+  PetscInt n;
+  PetscCall(MatGetSize(J, &n, nullptr));
+  std::vector<PetscScalar> &row = sim->jacobian_row_;
+  for (PetscInt i = 0; i < n; ++i) {
+    PetscInt ncols;
+    const PetscInt *cols;
+    const PetscScalar *vals;
+    PetscCall(MatGetRow(J, i, &ncols, &cols, &vals));
+    row.resize(ncols);
+    for (PetscInt j = 0; j < ncols; ++j) row[j] = (cols[j] == i ? shift : 0) - vals[j];
+    PetscCall(MatSetValues(B, 1, &i, ncols, cols, row.data(), ADD_VALUES));
+    PetscCall(MatRestoreRow(J, i, &ncols, &cols, &vals));
+  }
   if (sim->params_.model == FLUID_MODEL_STOKES) {
     // - d L_X/d X of the loads between rods: the slip mobility of the row's node (loads
     // between rods move by the slip alone) times d f_k/d X_l, and times the self block
@@ -424,7 +516,16 @@ PetscErrorCode Simulation::IJacobian(TS, PetscReal t, Vec Y, Vec, PetscReal shif
     const RodSet &rods = sim->rods_;
     std::vector<CrossRodBlock> &blocks = sim->cross_blocks_;
     PetscCall(RodStateGetNodes(rods, Y, sim->local_nodes_));
-    sim->coupling_.CrossRodJacobian(t, sim->local_nodes_, blocks);
+    // The velocities of the last right-hand side (in a Rosenbrock step, the one at Y)
+    // predict which pairs the step closes.
+    PetscReal dt;
+    PetscCall(TSGetTimeStep(sim->ts_, &dt));
+    std::vector<Eigen::Vector3d> &V = sim->node_velocity_;
+    V.clear();
+    for (const RodVelocities &v : sim->coupling_.Velocities())
+      V.insert(V.end(), v.V.begin(), v.V.end());
+    sim->coupling_.CrossRodJacobian(t, dt, sim->local_nodes_,
+                                    (PetscInt)V.size() == rods.NumNodes() ? &V : nullptr, blocks);
     for (const CrossRodBlock &b : blocks) {
       size_t r = 0;
       while (r + 1 < rods.rods.size() && rods.offset[r + 1] <= b.k) ++r;
@@ -437,9 +538,10 @@ PetscErrorCode Simulation::IJacobian(TS, PetscReal t, Vec Y, Vec, PetscReal shif
       PetscCall(MatSetValues(B, 3, rows, 3, cols, value.data(), ADD_VALUES));
       PetscCall(MatSetValues(B, 3, rows, 3, rows, self.data(), ADD_VALUES));
     }
-    PetscCall(MatAssemblyBegin(B, MAT_FINAL_ASSEMBLY));
-    PetscCall(MatAssemblyEnd(B, MAT_FINAL_ASSEMBLY));
+    if (sim->near_field_.radius > 0) PetscCall(sim->AddNearFieldJacobian(t, B));
   }
+  PetscCall(MatAssemblyBegin(B, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(B, MAT_FINAL_ASSEMBLY));
   if (A != B) {
     PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));

@@ -12,7 +12,13 @@
 // the coloring Jacobian of L) and G - L the explicit one (RHSFunction). L is the local part
 // of the coupling: each node moves under its own loads through the slip law plus the local
 // mobility of the fluid (IBCoupling::LocalMobility, times -ib_local_mobility_scale), which
-// holds the stiff modes; the hydrodynamic interaction between nodes stays in G - L. So
+// holds the stiff modes, and under the loads between rods (repulsion) through the slip alone;
+// the hydrodynamic interaction between nodes stays in G - L. L's Jacobian is the coloring's
+// within each rod plus the analytic blocks of the repulsion, which list every pair of nodes of
+// different rods closer than -ib_repulsion_jacobian_reach D, also those not yet in contact, at
+// the stiffness they take on at contact (repulsion.hpp): in a bundle the nodes sit at the edge
+// of the repulsion's range, and a step that closes a contact its Jacobian does not hold meets
+// the spring explicitly (postprocess/SPEED_ACCURACY.md section 5). So
 // IMEX types (-ts_type rosw: linearly implicit, one fluid solve per stage; -ts_type arkimex)
 // step far beyond the explicit limit, and fully implicit types (beuler, bdf, theta) solve
 // for all of G by Newton with the Jacobian of L (add -snes_mf_operator for Jacobian-free
@@ -69,6 +75,10 @@ private:
   static PetscErrorCode LocalRate(void *ctx, PetscReal t, Vec Y, Vec L);
   static PetscErrorCode OwnRate(void *ctx, PetscReal t, Vec Y, Vec L);
   PetscErrorCode Rate(PetscReal t, Vec Y, Vec L, bool between);
+  static PetscErrorCode SplitRate(void *ctx, PetscReal t, Vec Y, Vec L);
+  void FlattenContact();
+  PetscErrorCode AddNearFieldJacobian(PetscReal t, Mat B);
+  bool IsMotorNode(PetscInt k) const;
   static PetscErrorCode IFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, Vec F, void *ctx);
   static PetscErrorCode IJacobian(TS ts, PetscReal t, Vec Y, Vec Ydot, PetscReal shift, Mat A,
                                   Mat B, void *ctx);
@@ -111,7 +121,12 @@ private:
   std::vector<RodNodes> local_nodes_;
   std::vector<RodLoads> local_loads_, between_loads_;
   std::vector<CrossRodBlock> cross_blocks_;
+  // The near-field mobility of the loads between rods in L (none: radius 0), and its scratch.
+  NearFieldMobility near_field_;
+  std::vector<Eigen::Vector3d> contact_X_, contact_f_, contact_V_, node_velocity_;
+  std::vector<CrossRodBlock> near_sources_, near_blocks_;
   Mat jacobian_ = nullptr; // shift I - dL/dY, with the blocks between rods
+  std::vector<PetscScalar> jacobian_row_;
   TS ts_ = nullptr;
   Vec Y_ = nullptr;
   TimeSeriesIndex rods_series_{""}, markers_series_{""}, fluid_series_{""};

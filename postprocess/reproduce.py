@@ -4,13 +4,15 @@
 Cases (scenes of options/): single left-handed flagellum CCW and CW; the seven pairs of
 Sec. III B; LL CCW at 100 Hz against 100 + df Hz for df in --lifetime-df (Fig. 4 and the
 lifetime law). Each run uses the split Rosenbrock scheme with adaptive steps unless --scheme
-and --adapt say otherwise, and
+and --adapt say otherwise; the pairs then take the stepping of options/pair_stepping.opts
+(--pair-stepping), and
 the repulsion range max(D_paper, ds) (--repulsion-distance): at the paper's 128^3 that is the
 paper's D = 0.04 um; on coarser grids a shorter range lets the rods pass between each other's
 nodes (ds = h/2 > D).
 The repulsion stiffness is a penalty (--repulsion-stiffness, default 20 g/s^2 against the
-paper's 200): the stable step inside a bundle is 7x the one with 200, while the rods in
-contact stay at >= 0.97 D with it (>= 0.998 D with 200; 32^3, LL CW-CW at 0.35 s).
+paper's 200, the value of the archived runs): the rods in contact stay at >= 0.97 D with it
+(>= 0.998 D with 200; 32^3, LL CW-CW at 0.35 s). With the contacts in the implicit part
+(--pair-stepping) 200 is as stable as 20 (postprocess/SPEED_ACCURACY.md section 5).
 
 Bundling criterion (pairs), evaluated at every output of pairs.csv:
     bundled(t)  <=>  distal separation < --bundle-separation (default 1.0 um, 0.64 of the
@@ -156,6 +158,8 @@ def run(name, case, args):
     if name.startswith("pair"):
         command += ["-ib_repulsion_distance", repr(args.repulsion_distance or max(0.04, h / 2)),
                     "-ib_repulsion_stiffness", repr(args.repulsion_stiffness)]
+        if args.pair_stepping:  # after --scheme, --adapt and --dt, which it overrides
+            command += ["-options_file", args.pair_stepping]
     if args.dry_run:
         print(" ".join(command))
         return None
@@ -201,7 +205,7 @@ def evaluate(name, case, args, out, command, wall, cpu, stopped):
     steps = int(rods[-1]["step"])
     result = {"case": name, "paper": case["paper"], "grid": args.grid, "dt": args.dt,
               "steps": steps, "mean_dt": float(rods[-1]["time"]) / max(steps, 1),
-              "scheme": args.scheme, "wall": wall, "cpu": cpu, "t_end": float(rods[-1]["time"]),
+              "scheme": args.scheme, "pair_stepping": args.pair_stepping, "wall": wall, "cpu": cpu, "t_end": float(rods[-1]["time"]),
               "stopped": stopped, "command": " ".join(command), "df": case.get("df"),
               "finished": stopped is not None}
     result.update(bundling(read_csv(os.path.join(out, "pairs.csv")), args)
@@ -234,6 +238,9 @@ def main():
                         help="adaptive steps with -ts_rtol = -ts_atol = TOL; 0 for a fixed step "
                              "(contacts between rods are stiffer than the split captures: a fixed "
                              "step that suits one rod fails when a bundle forms)")
+    parser.add_argument("--pair-stepping", default="options/pair_stepping.opts", metavar="FILE",
+                        help="time stepping of the pairs, appended after the scheme options "
+                             "(rods in contact); '' for --scheme, --adapt and --dt")
     parser.add_argument("--time", type=float, default=0.5, help="simulated time of a pair (s)")
     parser.add_argument("--single-time", type=float, default=0.1)
     parser.add_argument("--lifetime-time", type=float, default=1.0)
@@ -243,7 +250,7 @@ def main():
     parser.add_argument("--max-strain", type=float, default=0.05)
     parser.add_argument("--repulsion-distance", type=float, default=None)
     parser.add_argument("--repulsion-stiffness", type=float, default=20.0,
-                        help="c_r (g/s^2), a penalty: the paper's 200 costs ~8x the steps in a bundle")
+                        help="c_r (g/s^2), a penalty (the paper's: 200)")
     parser.add_argument("--bundle-separation", type=float, default=1.0)
     parser.add_argument("--bundle-linking", type=float, default=0.5)
     parser.add_argument("--final-window", type=float, default=0.1)

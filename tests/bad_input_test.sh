@@ -46,6 +46,8 @@ check "-rod_a1 must be positive, got -1" -rod_a1 -1
 check "-rod_b3 must be positive" -rod_b3 0
 check "-fluid_mu: viscosity must be positive" -fluid_mu 0
 check "-ib_local_mobility_scale must be positive, got 0" -ib_local_mobility_scale 0
+check "-ib_repulsion_jacobian_reach must be at least 1 (a multiple of D), got 0.5" -ib_repulsion_jacobian_reach 0.5
+check "-ib_repulsion_jacobian_steps must be non-negative, got -1" -ib_repulsion_jacobian_steps -1
 check "-ib_kernel_width must be an integer >= 1, got 0" -ib_kernel_width 0
 check "Input string 1.5 has no integer value" -ib_kernel_width 1.5
 check "-ib_kernel_width: must be an integer in [1, 8], got 9" -ib_kernel_width 9

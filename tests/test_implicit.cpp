@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -121,7 +122,8 @@ TEST(SplitJacobian, FixedMultigridCyclesPerSolveStayCloseToTheFftPath) {
   const double error1 = MaxPositionDifference(fft.nodes, one.nodes);
   const double error2 = MaxPositionDifference(fft.nodes, two.nodes);
   std::printf("max node distance to the FFT path: %.3g um (1 cycle), %.3g um (2 cycles); nodes "
-              "moved %.3g um\n", error1, error2, moved);
+              "moved %.3g um\n",
+              error1, error2, moved);
   EXPECT_LT(error1, 5e-3 * moved);
   EXPECT_LT(error2, 0.5 * error1);
 }
@@ -187,6 +189,47 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   sim.Destroy();
   PetscOptionsClear(nullptr);
   std::filesystem::remove_all(dir);
+}
+
+// Two straight rods crossing at an angle, 0.28 um apart at the crossing in their rest shapes
+// (motors still), pressed into each other by their bending against the paper's repulsion
+// (D = 0.3125 um, c_r = 200 g/s^2). Runs `stepping` to 2, 4, ..., 12 ms; returns the smallest
+// distance between nodes of the two rods at each (motor nodes left out), or nothing if the run
+// stopped itself.
+std::vector<double> PressedContactDistances(const std::string &stepping) {
+  const std::string scene =
+      "-rods 2 -rod_kappa1 0 -rod_tau 0 -rod0_motor_position 4,5,2 -rod1_motor_position 6,5.28,2 "
+      "-rod0_motor_axis 0.3,0,1 -rod1_motor_axis -0.3,0,1 -rod0_motor_frequency 0 "
+      "-rod1_motor_frequency 0 -ib_repulsion_distance 0.3125 -ib_repulsion_stiffness 200 "
+      "-max_strain 0.2 -ts_type rosw -ts_rosw_type 2m -ts_adapt_type none ";
+  std::vector<double> distances;
+  for (int ms = 2; ms <= 12; ms += 2) {
+    const Outcome out = RunScene(scene + stepping + " -ts_max_time " + std::to_string(ms * 1e-3));
+    if (out.stopped) return {};
+    double d = 1e300;
+    for (size_t k = 1; k < out.nodes[0].size(); ++k)
+      for (size_t l = 1; l < out.nodes[1].size(); ++l)
+        d = std::min(d, (out.nodes[0].X[k] - out.nodes[1].X[l]).norm());
+    distances.push_back(d);
+    std::printf("%s: %d ms: %.4f um\n", stepping.c_str(), ms, d);
+  }
+  return distances;
+}
+
+TEST(RodsInContact, PressedRodsStepStablyAtFiveTimesTheOldLimitAndDoNotPenetrate) {
+  // The scheme before (-ib_contact_mobility slip -ib_repulsion_jacobian_steps 0) runs this
+  // scene at 2e-5 s and stops at the first step of 4e-5 s (strain check). The default scheme
+  // runs 4e-5 and 1e-4 s, and the nodes never come closer than D after the start (they
+  // bounce apart from the initial 10 % overlap, as the scheme before does at 1e-5 s).
+  const double D = 0.3125;
+  const std::string before = "-ib_contact_mobility slip -ib_repulsion_jacobian_steps 0 ";
+  EXPECT_EQ(PressedContactDistances(before + "-ts_dt 2e-5").size(), 6u);
+  EXPECT_TRUE(PressedContactDistances(before + "-ts_dt 4e-5").empty());
+  for (const char *dt : {"4e-5", "1e-4"}) {
+    const std::vector<double> d = PressedContactDistances(std::string("-ts_dt ") + dt);
+    ASSERT_EQ(d.size(), 6u) << "stopped at dt " << dt;
+    EXPECT_GT(*std::min_element(d.begin(), d.end()), 0.99 * D) << "dt " << dt;
+  }
 }
 
 // Observed orders in dt of a fixed-step TS type: errors at the end of 2 ms (the rod coiling

@@ -1,5 +1,7 @@
 // Repulsion between rods: pairwise balance, direction, range, and the cell list against a
-// direct sum over all pairs.
+// direct sum over all pairs; its Jacobian, and the near-field mobility that moves the rods
+// by it in the implicit part.
+#include "near_field.hpp"
 #include "repulsion.hpp"
 
 #include <gtest/gtest.h>
@@ -11,18 +13,27 @@ using Eigen::Vector3d;
 
 namespace {
 
-TEST(Repulsion, CellListMatchesDirectSumAndBalances) {
-  std::mt19937 gen(3);
-  std::uniform_real_distribution<double> uni(0, 0.3);
-  const int count = 600;
-  std::vector<Vector3d> X(count);
-  std::vector<int> rod(count);
-  std::vector<double> ds(count);
-  for (int k = 0; k < count; ++k) {
-    X[k] = Vector3d(uni(gen), uni(gen), uni(gen));
-    rod[k] = k % 3;
-    ds[k] = 0.02 + 0.01 * rod[k];
+// `count` nodes at random in [0, side]^2 x [0, height], node k on rod k % rods, with the
+// spacing 0.02 + 0.01 rod (um).
+struct RandomNodes {
+  std::vector<Vector3d> X;
+  std::vector<int> rod;
+  std::vector<double> ds;
+  RandomNodes(unsigned seed, int count, int rods, double side, double height) {
+    std::mt19937 gen(seed);
+    std::uniform_real_distribution<double> uni(0, 1);
+    for (int k = 0; k < count; ++k) {
+      const double x = uni(gen), y = uni(gen), z = uni(gen);
+      X.push_back(Vector3d(side * x, side * y, height * z));
+      rod.push_back(k % rods);
+      ds.push_back(0.02 + 0.01 * rod.back());
+    }
   }
+};
+
+TEST(Repulsion, CellListMatchesDirectSumAndBalances) {
+  const int count = 600;
+  const auto [X, rod, ds] = RandomNodes(3, count, 3, 0.3, 0.3);
   RepulsionParams params;
   std::vector<Vector3d> f(count, Vector3d::Zero()), g(count, Vector3d::Zero());
   const long pairs = AddRepulsion(params, X, rod, ds, f);
@@ -69,17 +80,8 @@ TEST(Repulsion, JacobianMatchesCentredDifferences) {
   // Random points of three rods in a small cube (many pairs within range): every listed
   // block d f_k/d X_l against centred differences of AddRepulsion, and the unlisted self
   // blocks d f_k/d X_k = -sum_l d f_k/d X_l (each pair force depends on X_k - X_l only).
-  std::mt19937 gen(5);
-  std::uniform_real_distribution<double> uni(0, 0.1);
   const int count = 60;
-  std::vector<Vector3d> X(count);
-  std::vector<int> rod(count);
-  std::vector<double> ds(count);
-  for (int k = 0; k < count; ++k) {
-    X[k] = Vector3d(uni(gen), uni(gen), uni(gen));
-    rod[k] = k % 3;
-    ds[k] = 0.02 + 0.01 * rod[k];
-  }
+  const auto [X, rod, ds] = RandomNodes(5, count, 3, 0.1, 0.1);
   RepulsionParams params;
   params.jacobian_reach = 1; // the exact Jacobian: pairs in contact only
   std::vector<CrossRodBlock> blocks;
@@ -117,20 +119,24 @@ TEST(Repulsion, JacobianMatchesCentredDifferences) {
   }
 }
 
-TEST(Repulsion, JacobianAnticipatesContactWithinItsReach) {
+TEST(Repulsion, JacobianListsThePairsThatCloseWithinTheStep) {
   // Two nodes of different rods at distances d around D: within D the blocks are the exact
-  // derivative (as above); in [D, reach D) the pair is listed with the derivative of the
-  // spring just inside D along the line of centres, and nothing across it; beyond reach D, or
-  // with reach 1, it is not listed.
+  // derivative (as above). Beyond D a pair is listed only if, at its rate of approach, it
+  // closes within jacobian_steps steps and is closer than jacobian_reach D; it then gets the
+  // derivative of the spring just inside D along the line of centres, nothing across it.
   RepulsionParams params;
-  const double D = params.distance;
+  params.jacobian_reach = 3;
+  params.jacobian_steps = 2;
+  const double D = params.distance, dt = 1e-5;
   const Vector3d e = Vector3d(1, 2, -2) / 3;
   const std::vector<int> rod = {0, 1};
   const std::vector<double> ds = {0.02, 0.03};
-  const auto blocks_at = [&](double d, double reach) {
-    params.jacobian_reach = reach;
+  // Node 1 at distance d from node 0 along -e, approaching at `speed` (um/s; < 0: receding).
+  const auto blocks_at = [&](double d, double speed, bool velocities = true) {
+    const std::vector<Vector3d> V = {Vector3d::Zero(), speed * e};
     std::vector<CrossRodBlock> blocks;
-    RepulsionJacobian(params, {Vector3d(1, 1, 1), Vector3d(1, 1, 1) - d * e}, rod, ds, blocks);
+    RepulsionJacobian(params, {Vector3d(1, 1, 1), Vector3d(1, 1, 1) - d * e}, rod, ds, blocks,
+                      velocities ? &V : nullptr, dt);
     return blocks;
   };
   // d f_0/d X_1 by centred differences just inside D.
@@ -146,17 +152,91 @@ TEST(Repulsion, JacobianAnticipatesContactWithinItsReach) {
   }
   const double c_r = params.stiffness * 0.5 * (ds[0] + ds[1]);
   EXPECT_NEAR((inside - c_r / D * e * e.transpose()).norm(), 0, 1e-4 * c_r / D);
-  for (double d : {1.0001 * D, 1.5 * D, 1.99 * D}) {
-    const auto blocks = blocks_at(d, 2);
-    ASSERT_EQ(blocks.size(), 2u) << "d = " << d / D << " D";
+  // At 1.5 D it closes in two steps at 0.25 D / dt or faster.
+  for (double speed : {0.3 * D / dt, 1.0 * D / dt}) {
+    const auto blocks = blocks_at(1.5 * D, speed);
+    ASSERT_EQ(blocks.size(), 2u) << speed;
     EXPECT_EQ(blocks[0].k, 0);
     EXPECT_EQ(blocks[0].l, 1);
-    EXPECT_LT((blocks[0].dfdx - inside).norm(), 1e-4 * c_r / D) << "d = " << d / D << " D";
-    EXPECT_LT((blocks[1].dfdx - inside).norm(), 1e-4 * c_r / D) << "d = " << d / D << " D";
+    EXPECT_LT((blocks[0].dfdx - inside).norm(), 1e-4 * c_r / D);
+    EXPECT_LT((blocks[1].dfdx - inside).norm(), 1e-4 * c_r / D);
   }
-  EXPECT_TRUE(blocks_at(2.01 * D, 2).empty());
-  EXPECT_TRUE(blocks_at(1.01 * D, 1).empty());
-  EXPECT_EQ(blocks_at(0.99 * D, 1).size(), 2u);
+  EXPECT_TRUE(blocks_at(1.5 * D, 0.2 * D / dt).empty());  // too slow
+  EXPECT_TRUE(blocks_at(1.5 * D, -1.0 * D / dt).empty()); // receding
+  EXPECT_TRUE(blocks_at(3.01 * D, 10 * D / dt).empty());  // beyond the reach
+  EXPECT_TRUE(blocks_at(1.5 * D, D / dt, false).empty()); // no velocities: contacts only
+  params.jacobian_steps = 0;
+  EXPECT_TRUE(blocks_at(1.01 * D, D / dt).empty());
+  EXPECT_EQ(blocks_at(0.99 * D, -D / dt).size(), 2u); // in contact: always
+}
+
+// A near field of the shape the grid gives (M(0) = 1, smaller along and across r).
+NearFieldMobility SampleNearField(double radius) {
+  std::vector<double> rho, a, c;
+  for (int i = 0; i <= 8; ++i) {
+    const double x = i / 8.0, r = radius * x;
+    rho.push_back(r);
+    a.push_back(1 - 0.3 * x * x + 0.05 * x * x * x * x);
+    c.push_back(1 - 0.15 * x * x - 0.02 * x * x * x * x);
+  }
+  NearFieldMobility m;
+  EXPECT_LT(FitNearField(radius, rho, a, c, m), 1e-12); // even polynomials of degree 4: exact
+  return m;
+}
+
+TEST(NearField, FitVanishesAtItsReachAndMatchesTheMeasuredResponses) {
+  const double R = 0.3;
+  const NearFieldMobility m = SampleNearField(R);
+  const Vector3d e(0.6, 0, 0.8), n(0, 1, 0);
+  const double x = 0.5; // rho = R / 2
+  EXPECT_NEAR(e.dot(m.Fitted(x * R * e) * e), 1 - 0.15 * x * x - 0.02 * x * x * x * x, 1e-12);
+  EXPECT_NEAR(n.dot(m.Fitted(x * R * e) * n), 1 - 0.3 * x * x + 0.05 * x * x * x * x, 1e-12);
+  EXPECT_NEAR(m.Matrix(Vector3d::Zero())(0, 0), 1 - (1 - 0.3 + 0.05), 1e-12);
+  EXPECT_LT(m.Matrix(R * (1 - 1e-9) * e).norm(), 1e-8);
+  EXPECT_EQ(m.Matrix(R * (1 + 1e-9) * e).norm(), 0.0);
+}
+
+TEST(NearField, JacobianMatchesCentredDifferencesOfTheVelocities) {
+  // Nodes of two rods close together, the repulsion between them as the forces: every block
+  // d V_k/d X_j of the near-field velocity against centred differences of
+  // AddNearFieldVelocities with the forces recomputed at the moved nodes.
+  const int count = 40;
+  const auto [X, rod, ds] = RandomNodes(7, count, 2, 0.12, 0.36);
+  RepulsionParams params;
+  params.jacobian_reach = 1; // the exact Jacobian of the forces
+  const NearFieldMobility m = SampleNearField(0.2);
+  const auto velocities = [&](const std::vector<Vector3d> &Y) {
+    std::vector<Vector3d> f(count, Vector3d::Zero()), V(count, Vector3d::Zero());
+    AddRepulsion(params, Y, rod, ds, f);
+    std::vector<int> sources;
+    for (int k = 0; k < count; ++k)
+      if (f[k].squaredNorm() > 0) sources.push_back(k);
+    AddNearFieldVelocities(m, Y, sources, f, V);
+    return V;
+  };
+  std::vector<Vector3d> f(count, Vector3d::Zero());
+  AddRepulsion(params, X, rod, ds, f);
+  std::vector<CrossRodBlock> dfdx, blocks;
+  RepulsionJacobian(params, X, rod, ds, dfdx);
+  ASSERT_GT(dfdx.size(), 10u);
+  NearFieldJacobian(m, X, f, dfdx, blocks);
+  std::vector<Eigen::Matrix3d> J(count * count, Eigen::Matrix3d::Zero());
+  for (const CrossRodBlock &b : blocks) J[b.k * count + b.l] += b.dfdx;
+  const double eps = 1e-8;
+  double worst = 0, scale = 0;
+  for (int j = 0; j < count; ++j)
+    for (int c = 0; c < 3; ++c) {
+      std::vector<Vector3d> plus = X, minus = X;
+      plus[j][c] += eps, minus[j][c] -= eps;
+      const auto Vp = velocities(plus), Vm = velocities(minus);
+      for (int k = 0; k < count; ++k) {
+        const Vector3d fd = (Vp[k] - Vm[k]) / (2 * eps);
+        worst = std::max(worst, (fd - J[k * count + j].col(c)).norm());
+        scale = std::max(scale, fd.norm());
+      }
+    }
+  EXPECT_GT(scale, 0);
+  EXPECT_LT(worst, 1e-5 * scale);
 }
 
 } // namespace

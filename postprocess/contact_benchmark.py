@@ -1,0 +1,130 @@
+#!/usr/bin/python3
+"""Time steps of rods in contact: each stepping variant from an archived bundle, against a reference.
+
+Every variant (rosw 2m with the contacts implicit, options/pair_stepping.opts, unless it says
+"before") continues an archived bundle (--run: the 64^3 LL CCW-CCW one at t = 0.5 s by
+default, or the 96^3 one at t = 0.3 s) for --window seconds
+with its own time stepping, one run at a time, and is compared with the reference run over the
+same window. For each variant it prints a Markdown row: mean dt, ms per step, simulated seconds
+per wall hour, and the relative errors of the window means of the distal separation, the
+linking number and the two motor torques, and of the window's maximum strain.
+
+    /usr/bin/python3 postprocess/contact_benchmark.py [--window 0.05] [--out out/contact]
+        [--run postprocess/runs/64/pair_ll_ccw_ccw] [--variants a,b] [--repulsion-stiffness 20]
+
+Definitions: a window mean is the mean over the outputs (every 1 ms) from 10 ms after the start
+to the end, and the error is |mean - mean of the reference| / |mean of the reference|; the
+reference's own variation is its standard deviation over those outputs over its mean. The
+strain is the largest shear or stretch strain of either rod at any output of the window. Wall
+times include set-up (about 1 s with the shared FFTW wisdom file); time on a quiet machine.
+"""
+import argparse
+import csv
+import glob
+import h5py
+import json
+import os
+import statistics
+import subprocess
+import time
+
+# name: (options after the archived run's own, a description for the table)
+VARIANTS = {
+    "reference": (["-ts_adapt_type", "none", "-ts_dt", "2.5e-6"], "reference: fixed 2.5e-6 s"),
+    "before": (["-ib_contact_mobility", "slip", "-ib_repulsion_jacobian_steps", "0"],
+               "before: adaptive 1e-4, slip of the pairs in contact only implicit"),
+    "before_fixed_1e-5": (["-ib_contact_mobility", "slip", "-ib_repulsion_jacobian_steps", "0",
+                           "-ts_adapt_type", "none", "-ts_dt", "1e-5"], "before: fixed 1e-5 s"),
+    "fixed_5e-6": (["-ts_adapt_type", "none", "-ts_dt", "5e-6"], "fixed 5e-6 s"),
+    "adapt_1e-4": ([], "adaptive 1e-4"),
+    "fixed_2e-5": (["-ts_adapt_type", "none", "-ts_dt", "2e-5"], "fixed 2e-5 s"),
+    "recommended": (["-options_file", "options/pair_stepping.opts"],
+                    "options/pair_stepping.opts: fixed 3e-5 s"),
+    "fixed_4e-5": (["-ts_adapt_type", "none", "-ts_dt", "4e-5"], "fixed 4e-5 s"),
+}
+
+
+def read_csv(path, header):
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    if rows and rows[0][0] == "step":
+        rows = rows[1:]
+    return [dict(zip(header, map(float, row))) for row in rows]
+
+
+def run(name, extra, args, t0, step0):
+    out = os.path.join(args.out, name)
+    summary = os.path.join(out, "summary.json")
+    if os.path.exists(summary):
+        with open(summary) as f:
+            return json.load(f)
+    checkpoint = glob.glob(os.path.join(args.run, "checkpoint_*.h5"))[0]
+    command = [args.flagella, "-options_file", os.path.join(args.run, "options.txt"),
+               "-restart", checkpoint, "-output_dir", out, "-checkpoint_interval", "0",
+               "-ts_max_time", repr(t0 + args.window), "-output_interval", "1e-3",
+               "-ib_repulsion_stiffness", repr(args.repulsion_stiffness),
+               "-fft_wisdom", os.path.join(args.out, "fftw_wisdom"), *extra]
+    os.makedirs(out, exist_ok=True)
+    start = time.time()
+    with open(os.path.join(out, "log.txt"), "w") as log:
+        status = subprocess.run(command, stdout=log, stderr=subprocess.STDOUT).returncode
+    wall = time.time() - start
+    header_rods = open(os.path.join(args.run, "rods.csv")).readline().strip().split(",")
+    header_pairs = open(os.path.join(args.run, "pairs.csv")).readline().strip().split(",")
+    rods = read_csv(os.path.join(out, "rods.csv"), header_rods)
+    pairs = read_csv(os.path.join(out, "pairs.csv"), header_pairs)
+    steps = int(rods[-1]["step"]) - step0
+    reached = rods[-1]["time"]
+    result = {"variant": name, "status": status, "wall": wall, "steps": steps,
+              "reached": reached, "mean_dt": (reached - t0) / steps,
+              "ms_per_step": 1e3 * wall / steps, "sim_per_hour": (reached - t0) / wall * 3600}
+    window = lambda row: row["time"] >= t0 + 0.01 - 1e-9
+    result["separation"] = [p["distal_separation"] for p in pairs if window(p)]
+    result["linking"] = [p["linking_number"] for p in pairs if window(p)]
+    for r in (0, 1):
+        result[f"torque{r}"] = [x["motor_torque"] for x in rods if window(x) and x["rod"] == r]
+    result["strain"] = max((max(x["max_stretch"], x["max_shear"]) for x in rods if window(x)),
+                           default=float("nan"))
+    with open(summary, "w") as f:
+        json.dump(result, f)
+    return result
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--flagella", default="build/app/flagella")
+    parser.add_argument("--run", default="postprocess/runs/64/pair_ll_ccw_ccw")
+    parser.add_argument("--window", type=float, default=0.05, help="simulated time (s)")
+    parser.add_argument("--repulsion-stiffness", type=float, default=20.0)
+    parser.add_argument("--variants", help="comma-separated subset (the reference always runs)")
+    parser.add_argument("--out", default="out/contact")
+    args = parser.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    checkpoint = glob.glob(os.path.join(args.run, "checkpoint_*.h5"))[0]
+    with h5py.File(checkpoint, "r") as f:
+        step0, t0 = int(f["rods"].attrs["step"]), float(f["rods"].attrs["time"])
+    names = ["reference"] + [n for n in (args.variants.split(",") if args.variants else VARIANTS)
+                             if n != "reference"]
+    results = {n: run(n, VARIANTS[n][0], args, t0, step0) for n in names}
+    ref = results["reference"]
+    quantities = ["separation", "linking", "torque0", "torque1"]
+    mean = {q: statistics.mean(ref[q]) for q in quantities}
+    print(f"c_r = {args.repulsion_stiffness:g} g/s^2, {args.window:g} s from t = {t0:g} s; "
+          "reference's own variation (std/mean): "
+          + ", ".join(f"{q} {statistics.pstdev(ref[q]) / abs(mean[q]):.1%}" for q in quantities))
+    print("| variant | reached (s) | mean dt (s) | ms/step | simulated s per wall hour "
+          "| separation | linking | torque 0 | torque 1 | max strain |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for n in names:
+        r = results[n]
+        errors = [abs(statistics.mean(r[q]) - mean[q]) / abs(mean[q]) if r[q] else float("nan")
+                  for q in quantities]
+        strain = (r["strain"] - ref["strain"]) / ref["strain"]
+        stopped = "" if r["status"] == 0 else " (stopped)"
+        print(f"| {VARIANTS[n][1]} | {r['reached']:.4f}{stopped} | {r['mean_dt']:.2e} "
+              f"| {r['ms_per_step']:.1f} | {r['sim_per_hour']:.3f} | "
+              + " | ".join(f"{e:.1%}" for e in errors) + f" | {r['strain']:.4f} ({strain:+.1%}) |")
+
+
+if __name__ == "__main__":
+    main()
