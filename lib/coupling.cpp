@@ -142,8 +142,8 @@ PetscErrorCode CouplingParamsFromOptions(MPI_Comm comm, CouplingParams &params) 
       "IBCoupling", params.repulsion.jacobian_steps, &params.repulsion.jacobian_steps, nullptr));
   PetscCall(PetscOptionsReal(
       "-ib_repulsion_jacobian_reach",
-      "... if they are closer than this many D (-ib_repulsion_jacobian_steps)", "IBCoupling",
-      params.repulsion.jacobian_reach, &params.repulsion.jacobian_reach, nullptr));
+      "The pairs -ib_repulsion_jacobian_steps looks at: those closer than this many D",
+      "IBCoupling", params.repulsion.jacobian_reach, &params.repulsion.jacobian_reach, nullptr));
   PetscCall(PetscOptionsReal("-ib_local_mobility_scale",
                              "Factor on the measured local mobility of the implicitly integrated "
                              "part (implicit TS types); larger is more stable, less accurate",

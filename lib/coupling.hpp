@@ -71,7 +71,8 @@ struct CouplingParams {
 };
 
 // Reads -ib_kernel_width, -ib_alpha, -ib_beta, -motor_reaction, -ib_repulsion_distance,
-// -ib_repulsion_stiffness, -ib_repulsion_jacobian_reach, -ib_local_mobility_scale,
+// -ib_repulsion_stiffness, -ib_repulsion_jacobian_steps, -ib_repulsion_jacobian_reach,
+// -ib_local_mobility_scale,
 // -ib_contact_mobility (validated, errors name option and value).
 PetscErrorCode CouplingParamsFromOptions(MPI_Comm comm, CouplingParams &params);
 

@@ -65,7 +65,7 @@ flagella_add_test(implicit_steps EXE test_implicit LABELS regression)
 file(GLOB scene_files RELATIVE ${PROJECT_SOURCE_DIR}/options ${PROJECT_SOURCE_DIR}/options/*.opts)
 foreach(scene ${scene_files})
   string(REGEX REPLACE "\\.opts$" "" name ${scene})
-  if(name STREQUAL "paper_table1" OR name STREQUAL "pair_geometry")
+  if(name STREQUAL "paper_table1" OR name STREQUAL "pair_geometry" OR name STREQUAL "pair_stepping")
     continue()
   endif()
   add_test(NAME scene_${name}
@@ -74,6 +74,14 @@ foreach(scene ${scene_files})
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(scene_${name} PROPERTIES LABELS regression)
 endforeach()
+
+# pair_stepping.opts is appended after a scene with contact.
+add_test(NAME scene_pair_stepping
+  COMMAND $<TARGET_FILE:flagella> -options_file options/quick_pair_ll_ccw_ccw.opts
+          -options_file options/pair_stepping.opts -ts_max_steps 2
+          -output_dir ${CMAKE_BINARY_DIR}/scenes/pair_stepping
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(scene_pair_stepping PROPERTIES LABELS regression)
 
 flagella_add_executable(test_restart test_restart.cpp)
 flagella_add_test(restart EXE test_restart LABELS regression)

@@ -122,8 +122,9 @@ TEST(Repulsion, JacobianMatchesCentredDifferences) {
 TEST(Repulsion, JacobianListsThePairsThatCloseWithinTheStep) {
   // Two nodes of different rods at distances d around D: within D the blocks are the exact
   // derivative (as above). Beyond D a pair is listed only if, at its rate of approach, it
-  // closes within jacobian_steps steps and is closer than jacobian_reach D; it then gets the
-  // derivative of the spring just inside D along the line of centres, nothing across it.
+  // closes within jacobian_steps steps and is closer than jacobian_reach D (without velocities:
+  // if it is closer than jacobian_reach D); it then gets the derivative of the spring just
+  // inside D along the line of centres, nothing across it.
   RepulsionParams params;
   params.jacobian_reach = 3;
   params.jacobian_steps = 2;
@@ -161,10 +162,10 @@ TEST(Repulsion, JacobianListsThePairsThatCloseWithinTheStep) {
     EXPECT_LT((blocks[0].dfdx - inside).norm(), 1e-4 * c_r / D);
     EXPECT_LT((blocks[1].dfdx - inside).norm(), 1e-4 * c_r / D);
   }
-  EXPECT_TRUE(blocks_at(1.5 * D, 0.2 * D / dt).empty());  // too slow
-  EXPECT_TRUE(blocks_at(1.5 * D, -1.0 * D / dt).empty()); // receding
-  EXPECT_TRUE(blocks_at(3.01 * D, 10 * D / dt).empty());  // beyond the reach
-  EXPECT_TRUE(blocks_at(1.5 * D, D / dt, false).empty()); // no velocities: contacts only
+  EXPECT_TRUE(blocks_at(1.5 * D, 0.2 * D / dt).empty());    // too slow
+  EXPECT_TRUE(blocks_at(1.5 * D, -1.0 * D / dt).empty());   // receding
+  EXPECT_TRUE(blocks_at(3.01 * D, 10 * D / dt).empty());    // beyond the reach
+  EXPECT_EQ(blocks_at(2.9 * D, -D / dt, false).size(), 2u); // no velocities: all within reach
   params.jacobian_steps = 0;
   EXPECT_TRUE(blocks_at(1.01 * D, D / dt).empty());
   EXPECT_EQ(blocks_at(0.99 * D, -D / dt).size(), 2u); // in contact: always
