@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cmath>
+#include <functional>
 
 namespace flagella {
 
@@ -293,85 +294,96 @@ PetscErrorCode IBCoupling::Evaluate(double t, PetscReal dt, std::vector<RodNodes
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode IBCoupling::LocalMobility(PetscReal ds, PetscReal *m_t, PetscReal *m_r) {
-  const PetscReal h = grid_->h, reach = 2 * params_.kernel_width * h;
-  const std::array<Eigen::Vector3d, 3> offsets = {
-      Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.5, 0.5, 0.5), Eigen::Vector3d(0.25, 0.5, 0.75)};
+// Three places in a cell near the box's centre (a corner, the centre, one in between) at
+// which the mobilities are measured and averaged.
+std::array<Eigen::Vector3d, 3> IBCoupling::MeasurePlaces() const {
   const Eigen::Vector3d centre(grid_->length[0] / 2, grid_->length[1] / 2, grid_->length[2] / 2);
+  const double h = grid_->h;
+  return {centre, centre + h * Eigen::Vector3d(0.5, 0.5, 0.5),
+          centre + h * Eigen::Vector3d(0.25, 0.5, 0.75)};
+}
+
+PetscErrorCode IBCoupling::SettledResponse(const std::vector<Eigen::Vector3d> &X,
+                                           const std::vector<Eigen::Vector3d> &f,
+                                           const std::vector<Eigen::Vector3d> &n,
+                                           const std::vector<Eigen::Vector3d> &probes,
+                                           const std::function<std::vector<double>()> &watched) {
   PetscFunctionBeginUser;
   PetscCheck(!fluid_->StateVelocity(), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONGSTATE,
-             "the local mobility is defined for the Stokes model only");
+             "the local and near-field mobilities are defined for the Stokes model only");
+  PetscCall(transfer_.SpreadMeanFree(X, f, n, fb_));
+  // Each load is unrelated to the last: a warm start from it can be worse than zero. The solve
+  // is repeated from its own result until the watched values settle, so a fluid solver set to a
+  // fixed number of multigrid cycles measures the converged response.
+  PetscCall(fluid_->ResetInitialGuess());
+  std::vector<double> value, previous;
+  for (int repeat = 0; repeat < 100; ++repeat) {
+    PetscCall(fluid_->Velocity(fb_, 0, u_));
+    PetscCall(transfer_.Interpolate(u_, probes, U_, W_));
+    previous = value;
+    value = watched();
+    double change = 0, size = 0;
+    for (size_t i = 0; i < value.size() && repeat > 0; ++i) {
+      change = std::max(change, std::abs(value[i] - previous[i]));
+      size = std::max(size, std::abs(value[i]));
+    }
+    if (repeat > 0 && change <= 1e-8 * size) break;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IBCoupling::LocalMobility(PetscReal ds, PetscReal *m_t, PetscReal *m_r) {
+  const PetscReal reach = 2 * params_.kernel_width * grid_->h;
+  const std::array<Eigen::Vector3d, 3> places = MeasurePlaces();
+  PetscFunctionBeginUser;
   const int J = (int)std::ceil(reach / ds) - 1; // nodes j with |j| ds < reach
   *m_t = *m_r = 0;
-  for (const Eigen::Vector3d &offset : offsets)
+  for (const Eigen::Vector3d &place : places)
     for (int c = 0; c < 3; ++c)
       for (int torque = 0; torque < 2; ++torque) {
         std::vector<Eigen::Vector3d> X, f, n;
         for (int j = -J; j <= J; ++j) {
-          X.push_back(centre + h * offset + Eigen::Vector3d(0, 0, j * ds));
+          X.push_back(place + Eigen::Vector3d(0, 0, j * ds));
           f.push_back(Eigen::Vector3d::Zero());
           n.push_back(Eigen::Vector3d::Zero());
           (torque ? n : f).back()[c] = 1;
         }
-        PetscCall(transfer_.SpreadMeanFree(X, f, n, fb_));
-        // Each load is unrelated to the last: a warm start from it can be worse than zero. The
-        // solve is repeated from its own result until the middle node's velocity settles, so a
-        // fluid solver set to a fixed number of multigrid cycles measures the converged value.
-        PetscCall(fluid_->ResetInitialGuess());
-        PetscReal value = 0, previous;
-        for (int repeat = 0; repeat < 100; ++repeat) {
-          PetscCall(fluid_->Velocity(fb_, 0, u_));
-          PetscCall(transfer_.Interpolate(u_, X, U_, W_));
-          previous = value;
-          value = (torque ? W_ : U_)[J][c];
-          if (repeat > 0 && std::abs(value - previous) <= 1e-8 * std::abs(value)) break;
-        }
-        (torque ? *m_r : *m_t) += value / (3 * offsets.size());
+        // The middle node's velocity.
+        const auto middle = [&] { return std::vector<double>{(torque ? W_ : U_)[J][c]}; };
+        PetscCall(SettledResponse(X, f, n, X, middle));
+        (torque ? *m_r : *m_t) += (torque ? W_ : U_)[J][c] / (3 * places.size());
       }
   PetscCall(fluid_->ResetInitialGuess());
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode IBCoupling::MeasureNearField(NearFieldMobility *m, PetscReal *fit_error) {
-  const PetscReal h = grid_->h, reach = 2 * params_.kernel_width * h;
-  const std::array<Eigen::Vector3d, 3> offsets = {
-      Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.5, 0.5, 0.5), Eigen::Vector3d(0.25, 0.5, 0.75)};
-  const Eigen::Vector3d centre(grid_->length[0] / 2, grid_->length[1] / 2, grid_->length[2] / 2);
+  const PetscReal reach = 2 * params_.kernel_width * grid_->h;
+  const std::array<Eigen::Vector3d, 3> places = MeasurePlaces();
   const int n = 9; // radii i R / 8
   std::vector<double> rho(n), a(n, 0), c(n, 0);
   PetscFunctionBeginUser;
-  PetscCheck(!fluid_->StateVelocity(), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONGSTATE,
-             "the near-field mobility is defined for the Stokes model only");
   for (int i = 0; i < n; ++i) rho[i] = reach * i / (n - 1);
-  for (const Eigen::Vector3d &offset : offsets)
+  for (const Eigen::Vector3d &x0 : places)
     for (int dir = 0; dir < 3; ++dir) {
       // A unit force at x0 along dir; probes at x0 +- rho_i e_d in each direction d.
-      const Eigen::Vector3d x0 = centre + h * offset;
-      std::vector<Eigen::Vector3d> X = {x0}, f = {Eigen::Vector3d::Unit(dir)},
-                                   nz = {Eigen::Vector3d::Zero()}, probes;
+      std::vector<Eigen::Vector3d> probes;
       for (int i = 0; i < n; ++i)
         for (int d = 0; d < 3; ++d)
           for (int sign : {-1, 1}) probes.push_back(x0 + sign * rho[i] * Eigen::Vector3d::Unit(d));
-      PetscCall(transfer_.SpreadMeanFree(X, f, nz, fb_));
-      // Repeated from its own result until the probes settle, as in LocalMobility.
-      PetscCall(fluid_->ResetInitialGuess());
-      std::vector<Eigen::Vector3d> previous;
-      for (int repeat = 0; repeat < 100; ++repeat) {
-        PetscCall(fluid_->Velocity(fb_, 0, u_));
-        PetscCall(transfer_.Interpolate(u_, probes, U_, W_));
-        double change = 0, size = 0;
-        for (size_t p = 0; p < U_.size() && repeat > 0; ++p) {
-          change = std::max(change, (U_[p] - previous[p]).cwiseAbs().maxCoeff());
-          size = std::max(size, U_[p].cwiseAbs().maxCoeff());
-        }
-        if (repeat > 0 && change <= 1e-8 * size) break;
-        previous = U_;
-      }
+      // Every probe's velocity.
+      const auto all = [&] {
+        std::vector<double> v;
+        for (const Eigen::Vector3d &u : U_) v.insert(v.end(), u.data(), u.data() + 3);
+        return v;
+      };
+      PetscCall(SettledResponse({x0}, {Eigen::Vector3d::Unit(dir)}, {Eigen::Vector3d::Zero()},
+                                probes, all));
       for (int i = 0, p = 0; i < n; ++i)
         for (int d = 0; d < 3; ++d)
           for (int sign = 0; sign < 2; ++sign, ++p) {
             // Along the force: c; normal to it: a (two directions of the three).
-            const double w = 1.0 / (2 * offsets.size() * 3);
+            const double w = 1.0 / (2 * places.size() * 3);
             if (d == dir)
               c[i] += w * U_[p][dir];
             else

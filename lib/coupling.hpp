@@ -22,6 +22,8 @@
 #include "near_field.hpp"
 #include "rod.hpp"
 
+#include <array>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -72,8 +74,7 @@ struct CouplingParams {
 
 // Reads -ib_kernel_width, -ib_alpha, -ib_beta, -motor_reaction, -ib_repulsion_distance,
 // -ib_repulsion_stiffness, -ib_repulsion_jacobian_steps, -ib_repulsion_jacobian_reach,
-// -ib_local_mobility_scale,
-// -ib_contact_mobility (validated, errors name option and value).
+// -ib_local_mobility_scale, -ib_contact_mobility (validated, errors name option and value).
 PetscErrorCode CouplingParamsFromOptions(MPI_Comm comm, CouplingParams &params);
 
 // Rod node velocities, per rod.
@@ -129,6 +130,15 @@ public:
   FluidModel *Fluid() const { return fluid_; }
 
 private:
+  std::array<Eigen::Vector3d, 3> MeasurePlaces() const;
+  // Spreads the loads f, n at X and solves the fluid from rest, repeating the solve from its
+  // own result until the values `watched` reads from U_, W_ (interpolated at the probes)
+  // change by at most 1e-8 of their largest. Needs a fluid without state (Stokes).
+  PetscErrorCode SettledResponse(const std::vector<Eigen::Vector3d> &X,
+                                 const std::vector<Eigen::Vector3d> &f,
+                                 const std::vector<Eigen::Vector3d> &n,
+                                 const std::vector<Eigen::Vector3d> &probes,
+                                 const std::function<std::vector<double>()> &watched);
   const Grid *grid_ = nullptr;
   const RodSet *rods_ = nullptr;
   CouplingParams params_;

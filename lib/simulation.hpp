@@ -14,11 +14,12 @@
 // mobility of the fluid (IBCoupling::LocalMobility, times -ib_local_mobility_scale), which
 // holds the stiff modes, and under the loads between rods (repulsion) through the slip and,
 // with -ib_contact_mobility near_field, the fluid's near field (near_field.hpp); the rest of
-// the hydrodynamic interaction between nodes stays in G - L. L's Jacobian is the coloring's within each rod plus the analytic blocks of the repulsion and its
-// near field; these list the pairs of nodes in contact and those that close within
-// -ib_repulsion_jacobian_steps steps at their current rate, at the stiffness they take on at
-// contact (repulsion.hpp): in a bundle the nodes sit at the edge of the repulsion's range, and
-// a step that closes a contact its Jacobian does not hold meets the spring explicitly
+// the hydrodynamic interaction between nodes stays in G - L. L's Jacobian is the coloring's
+// within each rod plus the analytic blocks of the repulsion and its near field; these list
+// the pairs of nodes in contact and those that close within -ib_repulsion_jacobian_steps
+// steps at their current rate, at the stiffness they take on at contact (repulsion.hpp): in
+// a bundle the nodes sit at the edge of the repulsion's range, and a step that closes a
+// contact its Jacobian does not hold meets the spring explicitly
 // (postprocess/SPEED_ACCURACY.md section 5). So
 // IMEX types (-ts_type rosw: linearly implicit, one fluid solve per stage; -ts_type arkimex)
 // step far beyond the explicit limit, and fully implicit types (beuler, bdf, theta) solve
