@@ -5,7 +5,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config
   petsc-dev libhdf5-openmpi-dev openmpi-bin libfftw3-dev libfftw3-mpi-dev
-  libeigen3-dev libvtk9-dev libgtest-dev
+  libeigen3-dev libvtk9-dev libgtest-dev clang-format
   python3-numpy python3-matplotlib python3-h5py python3-vtk9
   xvfb xauth
 )

@@ -18,9 +18,10 @@
 // options/krylov_cycles.opts); other options under those prefixes (e.g. -pressure_ksp_rtol) apply
 // to every Krylov row. The scenes write to -bench_output_dir (default /tmp/flagella_bench_ib_step).
 #include "fftw_reference.hpp"
-#include "fluid.hpp"
-#include "load_laws.hpp"
-#include "simulation.hpp"
+#include "fluid/fluid.hpp"
+#include "grid/log_stage.hpp"
+#include "ib/load_laws.hpp"
+#include "run/simulation.hpp"
 
 #include <petscts.h>
 
@@ -58,17 +59,8 @@ struct Recorder {
 };
 
 PetscErrorCode StageTimes(std::array<double, NSTAGES> &times) {
-  PetscStageLog log;
   PetscFunctionBeginUser;
-  PetscCall(PetscLogGetStageLog(&log));
-  for (int s = 0; s < NSTAGES; ++s) {
-    times[s] = 0;
-    for (int id = 0; id < log->numStages; ++id) {
-      PetscBool same;
-      PetscCall(PetscStrcmp(log->stageInfo[id].name, stage_names[s], &same));
-      if (same) times[s] = log->stageInfo[id].perfInfo.time;
-    }
-  }
+  for (int s = 0; s < NSTAGES; ++s) PetscCall(LogStageTime(stage_names[s], &times[s]));
   PetscFunctionReturn(0);
 }
 
@@ -152,7 +144,7 @@ PetscErrorCode RepulsionTime(Simulation &sim, double &median) {
   PetscCall(RodStateGetNodes(rods, sim.State(), nodes));
   PetscCall(TSGetTime(sim.Stepper(), &t));
   for (size_t r = 0; r < nodes.size(); ++r) loads[r].Resize(nodes[r].size());
-  RepulsionLoadLaw law(sim.Coupling().Params().repulsion);
+  RepulsionLoadLaw law(sim.Repulsion());
   for (int i = 0; i < 11; ++i) {
     for (auto &l : loads) l.SetZero();
     const double t0 = MPI_Wtime();

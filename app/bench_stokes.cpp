@@ -11,7 +11,7 @@
 // -pressure_/-velocity_ PC options, other options under those prefixes (e.g.
 // -pressure_ksp_rtol) apply to every row.
 #include "fftw_reference.hpp"
-#include "fluid.hpp"
+#include "fluid/fluid.hpp"
 
 #include <petscksp.h>
 

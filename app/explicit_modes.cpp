@@ -16,7 +16,7 @@
 // dt1,dt2,... it also finds, for a split type, the eigenvalue of largest modulus of the stage
 // operator (I - gamma dt J_L)^{-1} dt J_E of a W-method (J_L from the TS's IJacobian, LU), and
 // by a second iteration shifted by that eigenvalue, the one at the other end of the spectrum.
-#include "simulation.hpp"
+#include "run/simulation.hpp"
 
 #include <petscts.h>
 
@@ -100,7 +100,7 @@ PetscErrorCode Run(PetscInt iterations, PetscReal eps, const std::vector<PetscRe
   const RodSet &rods = sim.Rods();
   std::vector<RodNodes> nodes;
   PetscCall(RodStateGetNodes(rods, Y, nodes));
-  const double D = sim.Coupling().Params().repulsion.distance;
+  const double D = sim.Repulsion().distance;
   const PetscScalar *a;
   PetscCall(VecGetArrayRead(v, &a));
   double position = 0, rotation = 0, near = 0, largest = -1, largest_distance = 0;

@@ -6,7 +6,7 @@
 // with the timed solves, so that both see the same state of the machine.
 #pragma once
 
-#include "fluid.hpp"
+#include "fluid/fluid.hpp"
 
 #include <fftw3-mpi.h>
 

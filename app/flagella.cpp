@@ -2,7 +2,7 @@
 // boundary method (Lim & Peskin, Phys. Rev. E 85, 036307, 2012).
 //
 //   flagella -options_file options/quick_single_ccw.opts [-help] [more options]
-#include "simulation.hpp"
+#include "run/simulation.hpp"
 
 static const char help[] =
     "flagella: Kirchhoff-rod flagella driven by rotary motors in a periodic viscous fluid,\n"

@@ -25,8 +25,8 @@ import h5py
 import json
 import os
 import statistics
-import subprocess
-import time
+
+import flagella_run
 
 # name: (options after the archived run's own, a description for the table)
 VARIANTS = {
@@ -65,10 +65,9 @@ def run(name, extra, args, t0, step0):
                "-ib_repulsion_stiffness", repr(args.repulsion_stiffness),
                "-fft_wisdom", os.path.join(args.out, "fftw_wisdom"), *extra]
     os.makedirs(out, exist_ok=True)
-    start = time.time()
     with open(os.path.join(out, "log.txt"), "w") as log:
-        status = subprocess.run(command, stdout=log, stderr=subprocess.STDOUT).returncode
-    wall = time.time() - start
+        child = flagella_run.run(command, out, log)
+    status, wall = child.exit_code, child.wall
     header_rods = open(os.path.join(args.run, "rods.csv")).readline().strip().split(",")
     header_pairs = open(os.path.join(args.run, "pairs.csv")).readline().strip().split(",")
     rods = read_csv(os.path.join(out, "rods.csv"), header_rods)

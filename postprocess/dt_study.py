@@ -16,20 +16,11 @@ to the first word ('euler@2e-6' is -ts_type euler -ts_dt 2e-6), and the step is 
 """
 import argparse
 import csv
-import re
-import resource
-import subprocess
-import sys
 import tempfile
-import time
+
+import flagella_run
 
 QUANTITIES = ("motor_torque", "helix_radius", "helix_pitch", "wave_speed")
-
-
-def children_cpu():
-    """CPU seconds of the finished child processes (and theirs: every rank of an mpiexec)."""
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
 
 
 def run_case(flagella, options, case, t_end, window):
@@ -39,25 +30,18 @@ def run_case(flagella, options, case, t_end, window):
     if "-ts_adapt_type" not in words:
         ts += ["-ts_adapt_type", "none"]  # implicit types default to adaptive steps
     with tempfile.TemporaryDirectory() as out:
-        start, cpu = time.time(), children_cpu()
-        run = subprocess.run([flagella, *options, *ts, "-ts_max_time", repr(t_end),
-                              "-output_interval", repr(window / 10), "-output_dir", out],
-                             capture_output=True, text=True)
-        wall, cpu = time.time() - start, children_cpu() - cpu
-        if run.returncode not in (0, 2):
-            sys.exit(f"dt_study: flagella failed on '{case}' (exit {run.returncode}):\n"
-                     f"{run.stderr[-3000:]}")
+        run = flagella_run.run([flagella, *options, *ts, "-ts_max_time", repr(t_end),
+                                "-output_interval", repr(window / 10), "-output_dir", out], out)
         with open(f"{out}/rods.csv") as f:
             rows = [r for r in csv.DictReader(f) if r["rod"] == "0"]
     steps = int(rows[-1]["step"])  # the TS step number of the last output
-    if run.returncode == 2:  # stopped: "... at step N, t = T s: ..." or "the step from t = T s"
-        stop = re.search(r"t = ([0-9.eE+-]+) s", run.stdout)
-        return {"case": case, "stable": False, "wall": wall, "cpu": cpu, "steps": steps,
-                "t_stop": float(stop.group(1)) if stop else float("nan")}
+    if run.status == "stopped":
+        return {"case": case, "stable": False, "wall": run.wall, "cpu": run.cpu, "steps": steps,
+                "t_stop": run.time}
     last = [r for r in rows if float(r["time"]) >= t_end - window - 1e-12]
     means = {q: sum(float(r[q]) for r in last) / len(last) for q in QUANTITIES}
     max_strain = max(max(float(r["max_stretch"]), float(r["max_shear"])) for r in last)
-    return {"case": case, "stable": True, "wall": wall, "cpu": cpu, "steps": steps, **means,
+    return {"case": case, "stable": True, "wall": run.wall, "cpu": run.cpu, "steps": steps, **means,
             "max_strain": max_strain}
 
 

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Plots the diagnostics a flagella run writes, against time, into one PNG.
 
-    /usr/bin/python3 postprocess/plot_diagnostics.py OUTPUT_DIR [-o FILE.png]
+    /usr/bin/python3 postprocess/plot_diagnostics.py OUTPUT_DIR [-o FILE.png] [--title TITLE]
 
 Top row, per rod (from OUTPUT_DIR/rods.csv): the largest stretch and shear strain along the
 rod (log scale, with the bound 0.003 that Lim & Peskin (2012) keep the strains below), the
@@ -9,7 +9,8 @@ elastic energy, the motor torque and the signed speed of the helical wave (posit
 from the motor). Bottom row, per pair of rods (from OUTPUT_DIR/pairs.csv, written only for
 runs with two or more rods): the mean distance of the distal halves, the linking number of
 the two centre lines and the (unwrapped) difference of the azimuths of the free ends.
-The default output is OUTPUT_DIR/diagnostics.png.
+The default output is OUTPUT_DIR/diagnostics.png; the default title names the case (the
+directory's name) and the grid (-grid_n of OUTPUT_DIR/options.txt).
 """
 import argparse
 import os
@@ -20,6 +21,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+import flagella_run  # noqa: E402
 
 STRAIN_BOUND = 0.003  # Lim & Peskin (2012): stretch and shear strains stay below this
 NUMERICAL_ZERO = 1e-12  # strains below this are round-off (e.g. the straight initial rod)
@@ -79,6 +82,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("directory", help="the -output_dir of a flagella run")
     parser.add_argument("-o", "--output", help="PNG file (default DIRECTORY/diagnostics.png)")
+    parser.add_argument("--title", help="the figure's title (default: CASE, N^3 grid, from the "
+                                        "directory's name and its options.txt)")
     args = parser.parse_args()
     rods_csv = os.path.join(args.directory, "rods.csv")
     pairs_csv = os.path.join(args.directory, "pairs.csv")
@@ -97,7 +102,7 @@ def main():
         ax.set_xlabel("t (ms)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle(os.path.abspath(args.directory), fontsize=10)
+    fig.suptitle(args.title or flagella_run.title(args.directory), fontsize=10)
     fig.tight_layout()
     out = args.output or os.path.join(args.directory, "diagnostics.png")
     fig.savefig(out, dpi=90)

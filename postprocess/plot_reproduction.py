@@ -26,7 +26,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from reproduce import PAIRS, bundling  # noqa: E402  (the paper's outcomes, the criterion)
+# the paper's outcomes, the criterion and its options
+from reproduce import PAIRS, add_bundling_arguments, bundling  # noqa: E402
 
 
 def main():
@@ -34,10 +35,7 @@ def main():
     parser.add_argument("out")
     parser.add_argument("grids", nargs="+", type=int)
     parser.add_argument("-o", "--output")
-    parser.add_argument("--bundle-separation", type=float, default=1.0)
-    parser.add_argument("--bundle-linking", type=float, default=0.5)
-    parser.add_argument("--final-window", type=float, default=0.1)
-    parser.add_argument("--min-lifetime", type=float, default=0.02)
+    add_bundling_arguments(parser)
     args = parser.parse_args()
     fig, (ax_sep, ax_lk, ax_life) = plt.subplots(1, 3, figsize=(16, 6.6))
     styles = {}

@@ -1,15 +1,14 @@
 #!/usr/bin/python3
 """Plots the shape of the rods of a flagella run: per rod, the helix radius and pitch and the
 signed speed of the helical wave (positive: away from the motor) over the distal half, from
-rods.csv (measured by the run, lib/diagnostics.hpp), and from rods.pvd the free end against
+rods.csv (measured by the run, lib/rod/diagnostics.hpp), and from rods.pvd the free end against
 time and the centre lines at the last output.
 
-    /usr/bin/python3 postprocess/plot_rods.py OUTPUT_DIR [-o FILE.png]
+    /usr/bin/python3 postprocess/plot_rods.py OUTPUT_DIR [-o FILE.png] [--title TITLE]
 """
 import argparse
 import os
 import sys
-import xml.etree.ElementTree as ET
 
 import matplotlib
 
@@ -19,16 +18,17 @@ import numpy as np  # noqa: E402
 import vtk  # noqa: E402
 from vtk.util.numpy_support import vtk_to_numpy  # noqa: E402
 
+import flagella_run  # noqa: E402
+
 
 def read_series(directory):
     index = os.path.join(directory, "rods.pvd")
     if not os.path.exists(index):
         sys.exit(f"plot_rods: no {index}: is {directory} the -output_dir of a run?")
-    entries = [(float(d.get("timestep")), d.get("file")) for d in ET.parse(index).iter("DataSet")]
     frames = []
-    for t, name in entries:
+    for t, path in flagella_run.read_pvd(index):
         reader = vtk.vtkXMLPolyDataReader()
-        reader.SetFileName(os.path.join(directory, name))
+        reader.SetFileName(path)
         reader.Update()
         poly = reader.GetOutput()
         X = vtk_to_numpy(poly.GetPoints().GetData())
@@ -57,6 +57,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("directory")
     parser.add_argument("-o", "--output", help="PNG file (default DIRECTORY/rods.png)")
+    parser.add_argument("--title", help="the figure's title (default: CASE, N^3 grid, from the "
+                                        "directory's name and its options.txt)")
     args = parser.parse_args()
     frames = read_series(args.directory)
     helix = read_helix(args.directory)
@@ -88,6 +90,7 @@ def main():
     ax_xy.set_title("free end seen from above (um)")
     ax_xy.set_aspect("equal", "datalim")
     ax_3d.set_title(f"centre lines at t = {times[-1]:.4g} s")
+    fig.suptitle(args.title or flagella_run.title(args.directory), fontsize=10)
     fig.tight_layout()
     out = args.output or os.path.join(args.directory, "rods.png")
     fig.savefig(out, dpi=90)

@@ -3,6 +3,7 @@
 markers (small red spheres) at a few output times, side by side in one PNG.
 
     /usr/bin/python3 postprocess/render_snapshots.py OUTPUT_DIR [--times T1,T2,...] [-o FILE.png]
+        [--title TITLE]
 
 Reads OUTPUT_DIR/rods.pvd and, if the run wrote it, OUTPUT_DIR/markers.pvd. --times are in s;
 each is replaced by the nearest output time (default: the first, the one at 1/3, at 2/3 and
@@ -17,7 +18,6 @@ import argparse
 import os
 import shutil
 import sys
-import xml.etree.ElementTree as ET
 
 import matplotlib
 
@@ -28,15 +28,10 @@ import vtk  # noqa: E402
 from matplotlib.colors import to_rgb  # noqa: E402
 from vtk.util.numpy_support import vtk_to_numpy  # noqa: E402
 
+import flagella_run  # noqa: E402
+
 PIXELS_PER_PANEL_HEIGHT = 1400  # twice what the PNG shows: matplotlib smooths it down
 MARGIN = 0.6  # um of space around the rods in every panel
-
-
-def read_collection(directory, name):
-    """[(time, path)] of the data sets listed in directory/name (a .pvd file)."""
-    index = os.path.join(directory, name)
-    return [(float(d.get("timestep")), os.path.join(directory, d.get("file")))
-            for d in ET.parse(index).iter("DataSet")]
 
 
 def read_poly(path):
@@ -169,6 +164,8 @@ def main():
     parser.add_argument("--times", help="comma-separated output times in s (default: first, 1/3, 2/3, last)")
     parser.add_argument("--radius", type=float, default=0.04, help="tube radius in um (default 0.04)")
     parser.add_argument("-o", "--output", help="PNG file (default DIRECTORY/snapshots.png)")
+    parser.add_argument("--title", help="the figure's title (default: CASE, N^3 grid, from the "
+                                        "directory's name and its options.txt)")
     args = parser.parse_args()
     if not os.path.exists(os.path.join(args.directory, "rods.pvd")):
         sys.exit(f"render_snapshots: no {os.path.join(args.directory, 'rods.pvd')}: "
@@ -178,9 +175,9 @@ def main():
             sys.exit("render_snapshots: no DISPLAY and no xvfb-run: VTK needs an X display to render")
         os.execvp("xvfb-run", ["xvfb-run", "-a", sys.executable, os.path.abspath(__file__)] + sys.argv[1:])
 
-    rod_entries = read_collection(args.directory, "rods.pvd")
-    has_markers = os.path.exists(os.path.join(args.directory, "markers.pvd"))
-    marker_entries = read_collection(args.directory, "markers.pvd") if has_markers else []
+    rod_entries = flagella_run.read_pvd(os.path.join(args.directory, "rods.pvd"))
+    markers_pvd = os.path.join(args.directory, "markers.pvd")
+    marker_entries = flagella_run.read_pvd(markers_pvd) if os.path.exists(markers_pvd) else []
     if args.times:
         chosen = [nearest(rod_entries, float(t)) for t in args.times.split(",")]
     else:
@@ -200,7 +197,8 @@ def main():
         ax.imshow(render(rods, markers, box, args.radius), extent=box, interpolation="antialiased")
         ax.set_xlabel(f"x (um)\nt = {t * 1e3:.4g} ms", fontsize=11)
     axes[0][0].set_ylabel("z (um)")
-    fig.suptitle(f"{os.path.abspath(args.directory)}: side view along +y", fontsize=10)
+    fig.suptitle(f"{args.title or flagella_run.title(args.directory)}: side view along +y",
+                 fontsize=10)
     out = args.output or os.path.join(args.directory, "snapshots.png")
     fig.savefig(out, dpi=100, bbox_inches="tight")
     print(f"render_snapshots: wrote {out}")

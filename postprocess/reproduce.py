@@ -40,9 +40,9 @@ import glob
 import json
 import os
 import shutil
-import subprocess
 import sys
-import time
+
+import flagella_run
 
 PAIRS = {  # case: (scene, paper's outcome)
     "pair_ll_ccw_ccw": ("pair_ll_ccw_ccw.opts", "bundle"),
@@ -84,7 +84,22 @@ def read_csv(path):
         return list(csv.DictReader(f))
 
 
+def add_bundling_arguments(parser):
+    """The thresholds of the bundling criterion (see bundling), as options of parser."""
+    parser.add_argument("--bundle-separation", type=float, default=1.0,
+                        help="bundled: distal separation below this (um)")
+    parser.add_argument("--bundle-linking", type=float, default=0.5,
+                        help="bundled: |linking number| above this")
+    parser.add_argument("--final-window", type=float, default=0.1,
+                        help="a bundle: bundled at >= 90 %% of the outputs of this time up to "
+                             "the end (s)")
+    parser.add_argument("--min-lifetime", type=float, default=0.02,
+                        help="a bundle forming or transient: bundled this long in a row (s)")
+
+
 def bundling(pairs, args):
+    """The outcome of a pair by the criterion of the module's docstring, from its pairs.csv rows
+    (dicts of strings, in time order), with what it measured; args: add_bundling_arguments'."""
     t = [float(r["time"]) for r in pairs]
     on = [float(r["distal_separation"]) < args.bundle_separation
           and abs(float(r["linking_number"])) > args.bundle_linking for r in pairs]
@@ -176,18 +191,17 @@ def run(name, case, args):
             return None
         return evaluate(name, case, args, out, command, *segment_times(segments), stopped=None)
     restart = ["-restart", checkpoint] if checkpoint else []
-    start = time.time()
     with open(os.path.join(args.out, f"{args.grid}_{name}.log"), "a" if restart else "w") as log:
-        child = subprocess.Popen(command + restart, stdout=log, stderr=subprocess.STDOUT)
-        _, wait_status, usage = os.wait4(child.pid, 0)
-    status = os.waitstatus_to_exitcode(wait_status)
-    segments.append({"restart": restart[-1] if restart else None, "wall": time.time() - start,
-                     "cpu": usage.ru_utime + usage.ru_stime})  # the run's own CPU time
+        child = flagella_run.run(command + restart, out, log, check=False)
+    segments.append({"restart": restart[-1] if restart else None, "wall": child.wall,
+                     "cpu": child.cpu})  # the run's own CPU time
     with open(segments_file, "w") as f:
         json.dump(segments, f, indent=1)
-    if status not in (0, 2):
-        sys.exit(f"reproduce: {name} failed (exit {status}); see {args.out}/{args.grid}_{name}.log")
-    result = evaluate(name, case, args, out, command, *segment_times(segments), status == 2)
+    if not child.ended:
+        sys.exit(f"reproduce: {name}: {flagella_run.failure(child)}; "
+                 f"see {args.out}/{args.grid}_{name}.log")
+    result = evaluate(name, case, args, out, command, *segment_times(segments),
+                      child.status == "stopped")
     with open(summary, "w") as f:
         json.dump(result, f, indent=1)
     return result
@@ -251,11 +265,8 @@ def main():
     parser.add_argument("--repulsion-distance", type=float, default=None)
     parser.add_argument("--repulsion-stiffness", type=float, default=20.0,
                         help="c_r (g/s^2), a penalty (the paper's: 200)")
-    parser.add_argument("--bundle-separation", type=float, default=1.0)
-    parser.add_argument("--bundle-linking", type=float, default=0.5)
-    parser.add_argument("--final-window", type=float, default=0.1)
+    add_bundling_arguments(parser)
     parser.add_argument("--single-window", type=float, default=0.02)
-    parser.add_argument("--min-lifetime", type=float, default=0.02)
     parser.add_argument("--cases", help="comma-separated subset of the cases")
     parser.add_argument("--out", default="out/reproduce")
     parser.add_argument("--jobs", type=int, default=1, help="runs at a time (one rank each)")

@@ -14,26 +14,18 @@ smallest unstable dt stopped. A bracket that misses the limit is moved by factor
 """
 import argparse
 import math
-import subprocess
 import sys
 import tempfile
-import time
+
+import flagella_run
 
 
 def trial(flagella, options, dt, t_end):
     """(stable, wall time, the run's own reason for stopping or None)."""
     with tempfile.TemporaryDirectory() as out:
-        start = time.time()
-        run = subprocess.run([flagella, *options, "-ts_dt", repr(dt), "-ts_max_time", repr(t_end),
-                              "-output_interval", repr(t_end), "-output_dir", out],
-                             capture_output=True, text=True)
-        wall = time.time() - start
-    if run.returncode not in (0, 2):
-        sys.exit(f"stability_limit: flagella failed (exit {run.returncode}):\n{run.stderr[-2000:]}")
-    reason = next((line[len("flagella: "):] for line in run.stdout.splitlines()
-                   if line.startswith("flagella: ") and ("unstable" in line or "step" in line)
-                   and "integrates" not in line), None)
-    return run.returncode == 0, wall, reason
+        run = flagella_run.run([flagella, *options, "-ts_dt", repr(dt), "-ts_max_time", repr(t_end),
+                                "-output_interval", repr(t_end), "-output_dir", out], out)
+    return run.status == "finished", run.wall, run.reason or None
 
 
 def report(dt, stable, wall, reason):

@@ -2,11 +2,14 @@
 # Builds tests/<name> from the sources (with the PETSc-initializing gtest main) and registers
 # it with CTest; NP > 1 runs it under mpiexec and adds the label mpi.
 add_library(flagella_test_main OBJECT main.cpp)
-target_link_libraries(flagella_test_main PUBLIC flagella_core GTest::gtest)
+target_link_libraries(flagella_test_main PUBLIC PkgConfig::PETSC MPI::MPI_CXX GTest::gtest)
 
+# flagella_add_executable(<name> <sources> LINK <libraries>): a test program of the layers it
+# links.
 function(flagella_add_executable name)
-  add_executable(${name} ${ARGN} $<TARGET_OBJECTS:flagella_test_main>)
-  target_link_libraries(${name} PRIVATE flagella_core GTest::gtest)
+  cmake_parse_arguments(E "" "" "LINK" ${ARGN})
+  add_executable(${name} ${E_UNPARSED_ARGUMENTS} $<TARGET_OBJECTS:flagella_test_main>)
+  target_link_libraries(${name} PRIVATE ${E_LINK} GTest::gtest)
 endfunction()
 
 function(flagella_add_test name)
@@ -25,40 +28,54 @@ function(flagella_add_test name)
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
 endfunction()
 
-flagella_add_executable(test_grid test_grid.cpp)
+flagella_add_executable(test_grid test_grid.cpp LINK flagella_grid)
 flagella_add_test(grid_operators EXE test_grid LABELS unit)
 flagella_add_test(grid_operators_np2 EXE test_grid NP 2 LABELS unit)
 
-flagella_add_executable(test_ib test_ib.cpp)
+flagella_add_executable(test_ib test_ib.cpp LINK flagella_ib)
 flagella_add_test(ib_transfer EXE test_ib LABELS unit)
 flagella_add_test(ib_transfer_np2 EXE test_ib NP 2 LABELS unit)
 
-flagella_add_executable(test_repulsion test_repulsion.cpp)
+flagella_add_executable(test_repulsion test_repulsion.cpp LINK flagella_ib)
 flagella_add_test(repulsion EXE test_repulsion LABELS unit)
 
-flagella_add_executable(test_rod test_rod_kernels.cpp test_rod.cpp)
+flagella_add_executable(test_rod test_rod_kernels.cpp test_rod.cpp LINK flagella_rod)
 target_compile_definitions(test_rod PRIVATE FLAGELLA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 flagella_add_test(rod EXE test_rod LABELS unit)
 
-flagella_add_executable(test_vtk_output test_vtk_output.cpp)
+flagella_add_executable(test_vtk_output test_vtk_output.cpp LINK flagella_io VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
 flagella_add_test(vtk_output EXE test_vtk_output LABELS unit)
 
-flagella_add_executable(test_fluid test_fluid.cpp)
-foreach(part stokes_convergence:StokesConvergence.* stokes_agreement:StokesAgreement.*:StokesErrors.*:FluidParams.*
-        navier_stokes:NavierStokesShearDecay.*:Advection.*)
+flagella_add_executable(test_fluid test_fluid.cpp LINK flagella_fluid)
+# test_fluid in parts, each on 1 and 2 ranks: the named suites, then everything else (so that
+# no test falls between the filters; gtest_coverage checks this).
+set(fluid_parts stokes_convergence:StokesConvergence.*
+    stokes_agreement:StokesAgreement.*:StokesErrors.*:FluidParams.*)
+set(fluid_named "")
+foreach(part ${fluid_parts} poisson_navier_stokes)
   string(REPLACE ":" ";" spec ${part})
   list(POP_FRONT spec suffix)
-  list(JOIN spec ":" filter)
+  if(spec)
+    list(JOIN spec ":" filter)
+    list(APPEND fluid_named ${spec})
+  else()
+    list(JOIN fluid_named ":" filter)
+    set(filter "-${filter}")
+  endif()
   flagella_add_test(fluid_${suffix} EXE test_fluid LABELS unit ARGS --gtest_filter=${filter})
   flagella_add_test(fluid_${suffix}_np2 EXE test_fluid NP 2 LABELS unit ARGS --gtest_filter=${filter})
 endforeach()
 
-flagella_add_executable(test_coupling test_coupling.cpp)
-flagella_add_test(coupling EXE test_coupling LABELS unit ARGS --gtest_filter=-Regression.*)
+# test_coupling runs the whole driver (Simulation), so it is regression. RankCountDoesNotChange-
+# Trajectory compares against a serial run and is meaningful on two ranks only; the RungeKutta
+# comparison runs on one.
+flagella_add_executable(test_coupling test_coupling.cpp LINK flagella_run)
+flagella_add_test(coupling EXE test_coupling LABELS regression
+  ARGS --gtest_filter=-Regression.*:Dynamics.RankCountDoesNotChangeTrajectory)
 flagella_add_test(coupling_wave_direction EXE test_coupling LABELS regression ARGS --gtest_filter=Regression.*)
-flagella_add_test(coupling_np2 EXE test_coupling NP 2 LABELS unit ARGS --gtest_filter=-Regression.*:*RungeKutta*)
+flagella_add_test(coupling_np2 EXE test_coupling NP 2 LABELS regression ARGS --gtest_filter=-Regression.*:*RungeKutta*)
 
-flagella_add_executable(test_implicit test_implicit.cpp)
+flagella_add_executable(test_implicit test_implicit.cpp LINK flagella_run)
 flagella_add_test(implicit_steps EXE test_implicit LABELS regression)
 
 # Every scene starts: reads its options (all used), builds grid, fluid and rods, takes two steps.
@@ -83,7 +100,7 @@ add_test(NAME scene_pair_stepping
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(scene_pair_stepping PROPERTIES LABELS regression)
 
-flagella_add_executable(test_restart test_restart.cpp)
+flagella_add_executable(test_restart test_restart.cpp LINK flagella_run)
 flagella_add_test(restart EXE test_restart LABELS regression)
 flagella_add_test(restart_np2 EXE test_restart NP 2 LABELS regression)
 
@@ -104,6 +121,17 @@ add_test(NAME explicit_modes COMMAND bash ${PROJECT_SOURCE_DIR}/tests/explicit_m
   $<TARGET_FILE:explicit_modes> ${CMAKE_BINARY_DIR}/explicit_modes WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(bad_input blowup_stop restart_process explicit_modes PROPERTIES LABELS regression)
 
-flagella_add_executable(test_fluid_output test_fluid_output.cpp)
+flagella_add_executable(test_fluid_output test_fluid_output.cpp LINK flagella_io flagella_fluid VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOParallelXML)
 flagella_add_test(fluid_output EXE test_fluid_output LABELS unit)
 flagella_add_test(fluid_output_np2 EXE test_fluid_output NP 2 LABELS unit)
+
+# The criterion that decides every outcome of REPRODUCTION.md, on synthetic pairs.csv rows.
+add_test(NAME bundling_criterion COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/test_bundling.py
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(bundling_criterion PROPERTIES LABELS unit)
+
+# Every gtest of every test executable is selected by some registration's --gtest_filter.
+add_test(NAME gtest_coverage COMMAND bash ${PROJECT_SOURCE_DIR}/tests/gtest_coverage_test.sh
+  ${CMAKE_CTEST_COMMAND} ${CMAKE_BINARY_DIR})
+set_tests_properties(gtest_coverage PROPERTIES LABELS unit
+  ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")

@@ -48,9 +48,9 @@ check "-fluid_mu: viscosity must be positive" -fluid_mu 0
 check "-ib_local_mobility_scale must be positive, got 0" -ib_local_mobility_scale 0
 check "-ib_repulsion_jacobian_reach must be at least 1 (a multiple of D), got 0.5" -ib_repulsion_jacobian_reach 0.5
 check "-ib_repulsion_jacobian_steps must be non-negative, got -1" -ib_repulsion_jacobian_steps -1
-check "-ib_kernel_width must be an integer >= 1, got 0" -ib_kernel_width 0
+check "-ib_kernel_width must be an integer in [1, 8], got 0" -ib_kernel_width 0
 check "Input string 1.5 has no integer value" -ib_kernel_width 1.5
-check "-ib_kernel_width: must be an integer in [1, 8], got 9" -ib_kernel_width 9
+check "-ib_kernel_width must be an integer in [1, 8], got 9" -ib_kernel_width 9
 check "-grid_n 8 is too small for -ib_kernel_width 3" -grid_n 8 -ib_kernel_width 3
 check "rod 0 does not fit in the box" -rod0_motor_position 5,5,6
 check "a rod needs at least 3 nodes" -rod_ds 10

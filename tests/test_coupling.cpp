@@ -1,8 +1,8 @@
 // The IB coupling and the whole driver: force balance of the spread field, symmetries of the
 // dynamics (translation by whole cells, mirror image), solver and rank-count independence,
 // and the direction of the helical wave of a single flagellum.
-#include "diagnostics.hpp"
-#include "simulation.hpp"
+#include "rod/diagnostics.hpp"
+#include "run/simulation.hpp"
 
 #include <gtest/gtest.h>
 
@@ -14,6 +14,11 @@ using namespace flagella;
 using Eigen::Vector3d;
 
 namespace {
+
+// A PETSc or flagella call that must succeed: ASSERT where the function may return early,
+// EXPECT in functions that return a value.
+#define PETSC_OK(call) ASSERT_EQ((call), 0)
+#define PETSC_EXPECT_OK(call) EXPECT_EQ((call), 0)
 
 // Scene used by most tests: a short rod in a small box, FFT Stokes, a few explicit steps.
 const char *kSmallScene = "-grid_n 16 -domain_length 4 -rods 1 -rod_length 1.5 "
@@ -38,23 +43,28 @@ std::string SharedTempDir(MPI_Comm comm) {
   return dir;
 }
 
+// Removes a SharedTempDir once every rank is done with it.
+void RemoveSharedTempDir(MPI_Comm comm, const std::string &dir) {
+  PetscMPIInt rank;
+  MPI_Barrier(comm);
+  MPI_Comm_rank(comm, &rank);
+  if (rank == 0) std::filesystem::remove_all(dir);
+}
+
 // Runs a scene on `comm` from options and returns the final rods.
 std::vector<RodNodes> RunScene(MPI_Comm comm, const std::string &options) {
-  PetscMPIInt rank;
-  MPI_Comm_rank(comm, &rank);
   const std::string dir = SharedTempDir(comm);
-  PetscOptionsClear(nullptr);
-  PetscOptionsInsertString(nullptr, (options + " -output_dir " + dir).c_str());
+  PETSC_EXPECT_OK(PetscOptionsClear(nullptr));
+  PETSC_EXPECT_OK(PetscOptionsInsertString(nullptr, (options + " -output_dir " + dir).c_str()));
   Simulation sim;
   std::vector<RodNodes> nodes;
   EXPECT_EQ(sim.Setup(comm), 0);
   EXPECT_EQ(sim.Run(), 0);
   EXPECT_FALSE(sim.Stopped()) << sim.StopReason();
-  RodStateGetNodes(sim.Rods(), sim.State(), nodes);
-  sim.Destroy();
-  PetscOptionsClear(nullptr);
-  MPI_Barrier(comm);
-  if (rank == 0) std::filesystem::remove_all(dir);
+  PETSC_EXPECT_OK(RodStateGetNodes(sim.Rods(), sim.State(), nodes));
+  PETSC_EXPECT_OK(sim.Destroy());
+  PETSC_EXPECT_OK(PetscOptionsClear(nullptr));
+  RemoveSharedTempDir(comm, dir);
   return nodes;
 }
 
@@ -86,11 +96,12 @@ struct CouplingFixture : ::testing::Test {
   IBCoupling coupling;
   std::vector<RodNodes> nodes;
   void Build(const char *reaction) {
-    PetscOptionsClear(nullptr);
-    PetscOptionsInsertString(nullptr, (std::string("-rod_length 1.5 -rod0_motor_position 1,1,0.5 "
-                                                   "-motor_reaction ") +
+    PETSC_OK(PetscOptionsClear(nullptr));
+    PETSC_OK(PetscOptionsInsertString(nullptr,
+                                      (std::string("-rod_length 1.5 -rod0_motor_position 1,1,0.5 "
+                                                   "-ib_motor_reaction ") +
                                        reaction)
-                                          .c_str());
+                                          .c_str()));
     ASSERT_EQ(GridCreate(PETSC_COMM_WORLD, {16, 16, 16}, {2.0, 2.0, 2.0}, grid), 0);
     FluidParams fp;
     fp.solver = FLUID_SOLVER_FFT;
@@ -99,7 +110,8 @@ struct CouplingFixture : ::testing::Test {
     CouplingParams cp;
     ASSERT_EQ(CouplingParamsFromOptions(PETSC_COMM_WORLD, cp), 0);
     ASSERT_EQ(coupling.Setup(grid, rods, cp, fluid.get()), 0);
-    PetscOptionsClear(nullptr);
+    coupling.RegisterLoadLaw(std::make_unique<ElasticLoadLaw>());
+    PETSC_OK(PetscOptionsClear(nullptr));
     // A bent, twisted configuration: a perturbed helix with perturbed triads.
     RodNodes rod;
     const PetscInt M = rods.rods[0].M;
@@ -112,13 +124,15 @@ struct CouplingFixture : ::testing::Test {
     nodes = {rod};
   }
   void TearDown() override {
-    coupling.Destroy();
-    if (fluid) fluid->Destroy();
-    GridDestroy(grid);
+    PETSC_OK(coupling.Destroy());
+    if (fluid) {
+      PETSC_OK(fluid->Destroy());
+    }
+    PETSC_OK(GridDestroy(grid));
   }
   Vector3d GridForce(Vec fb) {
     PetscScalar sum[3];
-    VecStrideSumAll(fb, sum);
+    PETSC_EXPECT_OK(VecStrideSumAll(fb, sum));
     return Vector3d(sum[0], sum[1], sum[2]) * grid.cell_volume();
   }
 };
@@ -141,12 +155,12 @@ TEST_F(CouplingFixture, SpreadMotorGivesForceFreeFluid) {
   EXPECT_LT(torque.norm(), 1e-12 * scale);
   IBTransfer transfer;
   Vec fb;
-  DMCreateGlobalVector(grid.vec, &fb);
-  transfer.Setup(grid, 1);
-  transfer.Spread(nodes[0].X, loads.f, loads.n, fb);
+  PETSC_OK(DMCreateGlobalVector(grid.vec, &fb));
+  PETSC_OK(transfer.Setup(grid, 1));
+  PETSC_OK(transfer.Spread(nodes[0].X, loads.f, loads.n, fb));
   EXPECT_LT(GridForce(fb).norm(), 1e-13 * scale);
-  VecDestroy(&fb);
-  transfer.Destroy();
+  PETSC_OK(VecDestroy(&fb));
+  PETSC_OK(transfer.Destroy());
 }
 
 TEST_F(CouplingFixture, AbsorbedMotorThrustIsRemovedAsMean) {
@@ -160,16 +174,16 @@ TEST_F(CouplingFixture, AbsorbedMotorThrustIsRemovedAsMean) {
       n(loads.n.begin() + 1, loads.n.end());
   IBTransfer transfer;
   Vec fb;
-  DMCreateGlobalVector(grid.vec, &fb);
-  transfer.Setup(grid, 1);
-  transfer.Spread(X, f, n, fb);
+  PETSC_OK(DMCreateGlobalVector(grid.vec, &fb));
+  PETSC_OK(transfer.Setup(grid, 1));
+  PETSC_OK(transfer.Spread(X, f, n, fb));
   const Vector3d thrust = GridForce(fb);
   EXPECT_LT((thrust + loads.f[0]).norm(), 1e-12 * loads.f[0].norm());
   EXPECT_GT(thrust.norm(), 1e-4);
   // ... which the coupling removes as a uniform mean: the fluid gets no net force.
   EXPECT_LT(GridForce(coupling.BodyForce()).norm(), 1e-13 * thrust.norm());
-  VecDestroy(&fb);
-  transfer.Destroy();
+  PETSC_OK(VecDestroy(&fb));
+  PETSC_OK(transfer.Destroy());
   // The motor node does not move, and its triad turns at the motor rate.
   EXPECT_EQ(vel[0].V[0].norm(), 0.0);
   EXPECT_NEAR(vel[0].Omega[0].z(), 2 * M_PI * 100, 1e-9);
@@ -250,8 +264,11 @@ TEST(Dynamics, KrylovMatchesFftTrajectory) {
 }
 
 TEST(Dynamics, RankCountDoesNotChangeTrajectory) {
-  // On one rank this compares a run with itself; under mpiexec -n 2 the world run is
-  // distributed and the self run is serial.
+  // Under mpiexec -n 2 (ctest coupling_np2) the world run is distributed and the self run is
+  // serial; on one rank they would be the same run, so the test could not fail there.
+  PetscMPIInt size;
+  MPI_Comm_size(PETSC_COMM_WORLD, &size);
+  ASSERT_GE(size, 2) << "needs at least two ranks (mpiexec -n 2)";
   const auto world = RunScene(PETSC_COMM_WORLD, kSmallScene);
   const auto self = RunScene(PETSC_COMM_SELF, kSmallScene);
   EXPECT_LT(MaxPositionDifference(world, self), 1e-11 * Displacement(world));
@@ -265,24 +282,24 @@ namespace {
 // the last `samples` outputs of a run of a 3 um left-handed rod turning at `frequency` Hz.
 double DistalWaveSpeed(double frequency) {
   std::string dir = TempDir();
-  PetscOptionsClear(nullptr);
+  PETSC_EXPECT_OK(PetscOptionsClear(nullptr));
   const std::string options =
       "-grid_n 16 -domain_length 5 -rods 1 -rod_length 3 -rod0_motor_position 2.5,2.5,1 "
       "-fluid_solver fft -ts_type euler -ts_dt 2e-6 -ts_max_time 8e-3 -output_interval 1e-3 "
       "-rod0_motor_frequency " +
       std::to_string(frequency) + " -output_dir " + dir;
-  PetscOptionsInsertString(nullptr, options.c_str());
+  PETSC_EXPECT_OK(PetscOptionsInsertString(nullptr, options.c_str()));
   Simulation sim;
   EXPECT_EQ(sim.Setup(PETSC_COMM_SELF), 0);
   // Sample the wave at a few times after the rod has coiled (t > 4 ms).
   double sum = 0;
   int samples = 0;
   for (double t_end : {5e-3, 6e-3, 7e-3, 8e-3}) {
-    TSSetMaxTime(sim.Stepper(), t_end);
+    PETSC_EXPECT_OK(TSSetMaxTime(sim.Stepper(), t_end));
     EXPECT_EQ(sim.Run(), 0);
     EXPECT_FALSE(sim.Stopped()) << sim.StopReason();
     std::vector<RodNodes> nodes;
-    RodStateGetNodes(sim.Rods(), sim.State(), nodes);
+    PETSC_EXPECT_OK(RodStateGetNodes(sim.Rods(), sim.State(), nodes));
     const auto &V = sim.Coupling().Velocities()[0].V;
     const size_t M = nodes[0].size();
     const HelicalWave w = MeasureHelicalWave(nodes[0].X, V, M / 2, M - 1);
@@ -290,8 +307,8 @@ double DistalWaveSpeed(double frequency) {
     sum += w.speed;
     ++samples;
   }
-  sim.Destroy();
-  PetscOptionsClear(nullptr);
+  PETSC_EXPECT_OK(sim.Destroy());
+  PETSC_EXPECT_OK(PetscOptionsClear(nullptr));
   std::filesystem::remove_all(dir);
   return sum / samples;
 }
@@ -325,33 +342,33 @@ TEST(Dynamics, RungeKuttaAndAdaptiveStepsAgreeWithEuler) {
 
 TEST(Dynamics, UnstableStepStopsWithMessage) {
   const std::string dir = SharedTempDir(PETSC_COMM_WORLD);
-  PetscOptionsClear(nullptr);
-  PetscOptionsInsertString(nullptr, (std::string(kSmallScene) + " -ts_dt 1e-5 -output_dir " + dir).c_str());
+  PETSC_OK(PetscOptionsClear(nullptr));
+  PETSC_OK(PetscOptionsInsertString(
+      nullptr, (std::string(kSmallScene) + " -ts_dt 1e-5 -output_dir " + dir).c_str()));
   Simulation sim;
   ASSERT_EQ(sim.Setup(PETSC_COMM_WORLD), 0);
   ASSERT_EQ(sim.Run(), 0);
   EXPECT_TRUE(sim.Stopped());
   EXPECT_NE(sim.StopReason().find("unstable at step"), std::string::npos) << sim.StopReason();
   EXPECT_NE(sim.StopReason().find("strain"), std::string::npos) << sim.StopReason();
-  sim.Destroy();
-  PetscOptionsClear(nullptr);
-  MPI_Barrier(PETSC_COMM_WORLD);
-  PetscMPIInt rank;
-  MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
-  if (rank == 0) std::filesystem::remove_all(dir);
+  PETSC_OK(sim.Destroy());
+  PETSC_OK(PetscOptionsClear(nullptr));
+  RemoveSharedTempDir(PETSC_COMM_WORLD, dir);
 }
 
 TEST(Dynamics, UnusedOptionIsAnError) {
-  PetscOptionsClear(nullptr);
-  PetscOptionsInsertString(
-      nullptr, (std::string(kSmallScene) + " -rod1_length 2 -output_dir /tmp/never").c_str());
+  const std::string dir = SharedTempDir(PETSC_COMM_WORLD);
+  PETSC_OK(PetscOptionsClear(nullptr));
+  PETSC_OK(PetscOptionsInsertString(
+      nullptr, (std::string(kSmallScene) + " -rod1_length 2 -output_dir " + dir).c_str()));
   Simulation sim;
-  PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
+  PETSC_OK(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr));
   const PetscErrorCode ierr = sim.Setup(PETSC_COMM_WORLD);
-  PetscPopErrorHandler();
-  EXPECT_NE(ierr, 0);
-  sim.Destroy();
-  PetscOptionsClear(nullptr);
+  PETSC_OK(PetscPopErrorHandler());
+  EXPECT_EQ(ierr, PETSC_ERR_ARG_WRONG); // Simulation::CheckUnusedOptions
+  PETSC_OK(sim.Destroy());
+  PETSC_OK(PetscOptionsClear(nullptr));
+  RemoveSharedTempDir(PETSC_COMM_WORLD, dir);
 }
 
 } // namespace

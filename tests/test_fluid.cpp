@@ -11,7 +11,7 @@
 // - errors: nonzero mean force, diverged Krylov solve;
 // - Navier-Stokes: a decaying shear mode against its exact discrete decay rate (order 1 in dt for
 //   backward Euler, 2 for Crank-Nicolson), and the advection term's second-order accuracy.
-#include "fluid.hpp"
+#include "fluid/fluid.hpp"
 
 #include <gtest/gtest.h>
 
@@ -31,7 +31,10 @@ using namespace flagella;
 
 namespace {
 
+// A PETSc or flagella call that must succeed: ASSERT where the function may return early,
+// EXPECT in functions that return a value.
 #define PETSC_OK(call) ASSERT_EQ((call), 0)
+#define PETSC_EXPECT_OK(call) EXPECT_EQ((call), 0)
 
 const PetscReal two_pi = 2 * PETSC_PI;
 
@@ -49,12 +52,13 @@ public:
       const std::string name = tokens[i];
       std::string value;
       if (i + 1 < tokens.size() && !is_name(tokens[i + 1])) value = tokens[++i];
-      PetscOptionsSetValue(nullptr, name.c_str(), value.empty() ? nullptr : value.c_str());
+      PETSC_EXPECT_OK(
+          PetscOptionsSetValue(nullptr, name.c_str(), value.empty() ? nullptr : value.c_str()));
       names_.push_back(name);
     }
   }
   ~ScopedOptions() {
-    for (const auto &n : names_) PetscOptionsClearValue(nullptr, n.c_str());
+    for (const auto &n : names_) PETSC_EXPECT_OK(PetscOptionsClearValue(nullptr, n.c_str()));
   }
 
 private:
@@ -64,13 +68,13 @@ private:
 struct TestGrid {
   Grid grid;
   explicit TestGrid(PetscInt n, MPI_Comm comm = PETSC_COMM_WORLD) {
-    GridCreate(comm, {n, n, n}, {1, 1, 1}, grid);
+    PETSC_EXPECT_OK(GridCreate(comm, {n, n, n}, {1, 1, 1}, grid));
   }
   // A box of n[d] cells of spacing h per direction.
   TestGrid(std::array<PetscInt, 3> n, PetscReal h) {
-    GridCreate(PETSC_COMM_WORLD, n, {n[0] * h, n[1] * h, n[2] * h}, grid);
+    PETSC_EXPECT_OK(GridCreate(PETSC_COMM_WORLD, n, {n[0] * h, n[1] * h, n[2] * h}, grid));
   }
-  ~TestGrid() { GridDestroy(grid); }
+  ~TestGrid() { PETSC_EXPECT_OK(GridDestroy(grid)); }
 };
 
 // Manufactured divergence-free velocity (each component independent of its own coordinate) and
@@ -124,11 +128,10 @@ template <class F> PetscErrorCode FillFaces(const Grid &g, Vec v, F value) {
   PetscScalar ****a;
   PetscFunctionBeginUser;
   PetscCall(DMDAVecGetArrayDOF(g.vec, v, &a));
-  for (PetscInt k = g.start[2]; k < g.start[2] + g.size[2]; ++k)
-    for (PetscInt j = g.start[1]; j < g.start[1] + g.size[1]; ++j)
-      for (PetscInt i = g.start[0]; i < g.start[0] + g.size[0]; ++i)
-        for (int c = 0; c < 3; ++c)
-          a[k][j][i][c] = value(c, i, j, k, GridPoint(g, Staggering::Face, c, i, j, k));
+  PetscCall(ForOwned(g, [&](PetscInt i, PetscInt j, PetscInt k) {
+    for (int c = 0; c < 3; ++c)
+      a[k][j][i][c] = value(c, i, j, k, GridPoint(g, Staggering::Face, c, i, j, k));
+  }));
   PetscCall(DMDAVecRestoreArrayDOF(g.vec, v, &a));
   PetscFunctionReturn(0);
 }
@@ -136,10 +139,9 @@ template <class F> PetscErrorCode FillCells(const Grid &g, Vec v, F value) {
   PetscScalar ***a;
   PetscFunctionBeginUser;
   PetscCall(DMDAVecGetArray(g.cell, v, &a));
-  for (PetscInt k = g.start[2]; k < g.start[2] + g.size[2]; ++k)
-    for (PetscInt j = g.start[1]; j < g.start[1] + g.size[1]; ++j)
-      for (PetscInt i = g.start[0]; i < g.start[0] + g.size[0]; ++i)
-        a[k][j][i] = value(GridPoint(g, Staggering::Cell, 0, i, j, k));
+  PetscCall(ForOwned(g, [&](PetscInt i, PetscInt j, PetscInt k) {
+    a[k][j][i] = value(GridPoint(g, Staggering::Cell, 0, i, j, k));
+  }));
   PetscCall(DMDAVecRestoreArray(g.cell, v, &a));
   PetscFunctionReturn(0);
 }
@@ -210,15 +212,16 @@ void ExpectSecondOrderStokes(FluidSolverType type) {
   for (PetscInt n : {16, 32, 64}) {
     StokesResult res;
     PETSC_OK(ManufacturedStokes(n, type, res));
-    PetscPrintf(PETSC_COMM_WORLD, "  N = %3d  |u - u_exact|_max = %.4e  |p - p_exact|_max = %.4e\n",
-                (int)n, (double)res.error_u, (double)res.error_p);
+    PETSC_OK(PetscPrintf(PETSC_COMM_WORLD,
+                         "  N = %3d  |u - u_exact|_max = %.4e  |p - p_exact|_max = %.4e\n", (int)n,
+                         (double)res.error_u, (double)res.error_p));
     r.push_back(res);
   }
   for (size_t i = 1; i < r.size(); ++i) {
     const PetscReal order_u = std::log2(r[i - 1].error_u / r[i].error_u);
     const PetscReal order_p = std::log2(r[i - 1].error_p / r[i].error_p);
-    PetscPrintf(PETSC_COMM_WORLD, "  observed order: u %.3f, p %.3f\n", (double)order_u,
-                (double)order_p);
+    PETSC_OK(PetscPrintf(PETSC_COMM_WORLD, "  observed order: u %.3f, p %.3f\n", (double)order_u,
+                         (double)order_p));
     EXPECT_GE(order_u, 1.8);
     EXPECT_GE(order_p, 1.8);
   }
@@ -275,8 +278,8 @@ TEST(PoissonSolvers, ResidualOfShiftedLaplacian) {
     PetscReal rf, rk;
     PETSC_OK(PoissonResidual(tg.grid, FLUID_SOLVER_FFT, sigma, rf));
     PETSC_OK(PoissonResidual(tg.grid, FLUID_SOLVER_KRYLOV, sigma, rk));
-    PetscPrintf(PETSC_COMM_WORLD, "  sigma %g: residual fft %.2e, krylov %.2e\n", (double)sigma,
-                (double)rf, (double)rk);
+    PETSC_OK(PetscPrintf(PETSC_COMM_WORLD, "  sigma %g: residual fft %.2e, krylov %.2e\n",
+                         (double)sigma, (double)rf, (double)rk));
     EXPECT_LE(rf, 1e-13);
     EXPECT_LE(rk, 1e-10);
   }
@@ -325,11 +328,11 @@ PetscErrorCode SolveRandom(const Grid &g, FluidSolverType type, Vec f, Solution 
 PetscReal RelativeDifference(Vec a, Vec b) {
   Vec d;
   PetscReal nd, nb;
-  VecDuplicate(a, &d);
-  VecWAXPY(d, -1, a, b);
-  VecNorm(d, NORM_2, &nd);
-  VecNorm(b, NORM_2, &nb);
-  VecDestroy(&d);
+  PETSC_EXPECT_OK(VecDuplicate(a, &d));
+  PETSC_EXPECT_OK(VecWAXPY(d, -1, a, b));
+  PETSC_EXPECT_OK(VecNorm(d, NORM_2, &nd));
+  PETSC_EXPECT_OK(VecNorm(b, NORM_2, &nb));
+  PETSC_EXPECT_OK(VecDestroy(&d));
   return nd / nb;
 }
 
@@ -337,11 +340,11 @@ PetscReal RelativeDifference(Vec a, Vec b) {
 PetscReal RelativeDivergence(const Grid &g, Vec u) {
   Vec du;
   PetscReal nd, nu;
-  DMCreateGlobalVector(g.cell, &du);
-  ApplyDivergence(g, u, du);
-  VecNorm(du, NORM_INFINITY, &nd);
-  VecNorm(u, NORM_INFINITY, &nu);
-  VecDestroy(&du);
+  PETSC_EXPECT_OK(DMCreateGlobalVector(g.cell, &du));
+  PETSC_EXPECT_OK(ApplyDivergence(g, u, du));
+  PETSC_EXPECT_OK(VecNorm(du, NORM_INFINITY, &nd));
+  PETSC_EXPECT_OK(VecNorm(u, NORM_INFINITY, &nu));
+  PETSC_EXPECT_OK(VecDestroy(&du));
   return nd * g.h / nu;
 }
 
@@ -356,7 +359,7 @@ TEST(StokesAgreement, FftAndEveryPreconditioner) {
   Solution ref;
   PETSC_OK(SolveRandom(g, FLUID_SOLVER_FFT, f, ref));
   const PetscReal div_fft = RelativeDivergence(g, ref.u);
-  PetscPrintf(PETSC_COMM_WORLD, "  fft: max|D u| h / max|u| = %.2e\n", (double)div_fft);
+  PETSC_OK(PetscPrintf(PETSC_COMM_WORLD, "  fft: max|D u| h / max|u| = %.2e\n", (double)div_fft));
   EXPECT_LE(div_fft, 1e-12);
 
   const std::string tight = "-pressure_ksp_rtol 1e-11 -velocity_ksp_rtol 1e-11 ";
@@ -380,20 +383,20 @@ TEST(StokesAgreement, FftAndEveryPreconditioner) {
     PETSC_OK(SolveRandom(g, FLUID_SOLVER_KRYLOV, f, s, &its));
     const PetscReal du = RelativeDifference(s.u, ref.u), dp = RelativeDifference(s.p, ref.p);
     const PetscReal div = RelativeDivergence(g, s.u);
-    PetscPrintf(PETSC_COMM_WORLD,
-                "  %-14s |u - u_fft|/|u_fft| = %.2e  |p - p_fft|/|p_fft| = %.2e  "
-                "max|D u| h/max|u| = %.2e  its p %d, u %d %d %d\n",
-                name.c_str(), (double)du, (double)dp, (double)div, (int)its[0], (int)its[1],
-                (int)its[2], (int)its[3]);
+    PETSC_OK(PetscPrintf(PETSC_COMM_WORLD,
+                         "  %-14s |u - u_fft|/|u_fft| = %.2e  |p - p_fft|/|p_fft| = %.2e  "
+                         "max|D u| h/max|u| = %.2e  its p %d, u %d %d %d\n",
+                         name.c_str(), (double)du, (double)dp, (double)div, (int)its[0],
+                         (int)its[1], (int)its[2], (int)its[3]));
     EXPECT_LE(du, 1e-8);
     EXPECT_LE(dp, 1e-8);
     EXPECT_LE(div, 1e-9);
-    VecDestroy(&s.u);
-    VecDestroy(&s.p);
+    PETSC_OK(VecDestroy(&s.u));
+    PETSC_OK(VecDestroy(&s.p));
   }
-  VecDestroy(&ref.u);
-  VecDestroy(&ref.p);
-  VecDestroy(&f);
+  PETSC_OK(VecDestroy(&ref.u));
+  PETSC_OK(VecDestroy(&ref.p));
+  PETSC_OK(VecDestroy(&f));
 }
 
 // On P ranks, the parallel FFT and multigrid results equal a serial FFT solve of the same
@@ -478,16 +481,17 @@ TEST(StokesAgreement, FftProjectedMatchesComposedScalarSolves) {
     PETSC_OK(FftSolveProjected(solvers.fft, sigma, scale, r, gphi));
     const PetscReal d_threads = RelativeDifference(gphi, ref);
     PETSC_OK(FluidLinearSolversDestroy(solvers));
-    PetscPrintf(PETSC_COMM_WORLD,
-                "  sigma %g: |u - u_composed|/|u_composed| = %.2e (in place %.2e, 2 threads "
-                "%.2e), max|D u| h / max|u| = %.2e\n",
-                (double)sigma, (double)d, (double)d_in_place, (double)d_threads, (double)div_u);
+    PETSC_OK(PetscPrintf(
+        PETSC_COMM_WORLD,
+        "  sigma %g: |u - u_composed|/|u_composed| = %.2e (in place %.2e, 2 threads "
+        "%.2e), max|D u| h / max|u| = %.2e\n",
+        (double)sigma, (double)d, (double)d_in_place, (double)d_threads, (double)div_u));
     EXPECT_LE(d, 1e-13);
     EXPECT_LE(d_in_place, 1e-13);
     EXPECT_LE(d_threads, 1e-13);
     EXPECT_LE(div_u, 1e-13);
   }
-  for (Vec *v : {&r, &u, &ref, &gphi, &comp, &ustar, &phi, &div}) VecDestroy(v);
+  for (Vec *v : {&r, &u, &ref, &gphi, &comp, &ustar, &phi, &div}) PETSC_OK(VecDestroy(v));
 }
 
 // The FFT Stokes solution satisfies the discrete equations to round-off on a box of three
@@ -516,12 +520,13 @@ TEST(StokesAgreement, FftResidualIsRoundOff) {
   PETSC_OK(VecNorm(r, NORM_2, &nr));
   PETSC_OK(VecNorm(f, NORM_2, &nf));
   const PetscReal div = RelativeDivergence(g, u);
-  PetscPrintf(PETSC_COMM_WORLD, "  |-mu L u + G p - f|/|f| = %.2e, max|D u| h / max|u| = %.2e\n",
-              (double)(nr / nf), (double)div);
+  PETSC_OK(PetscPrintf(PETSC_COMM_WORLD,
+                       "  |-mu L u + G p - f|/|f| = %.2e, max|D u| h / max|u| = %.2e\n",
+                       (double)(nr / nf), (double)div));
   EXPECT_LE(nr / nf, 1e-13);
   EXPECT_LE(div, 1e-13);
   PETSC_OK(stokes.Destroy());
-  for (Vec *v : {&f, &u, &r, &gp, &p}) VecDestroy(v);
+  for (Vec *v : {&f, &u, &r, &gp, &p}) PETSC_OK(VecDestroy(v));
 }
 
 TEST(StokesErrors, NonzeroMeanForce) {
@@ -538,12 +543,12 @@ TEST(StokesErrors, NonzeroMeanForce) {
   PETSC_OK(stokes.Create(g, params));
   PETSC_OK(stokes.Solve(f, u));
   PETSC_OK(VecShift(f, 1e-3));
-  PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
+  PETSC_OK(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr));
   const PetscErrorCode ierr = stokes.Solve(f, u);
-  PetscPopErrorHandler();
+  PETSC_OK(PetscPopErrorHandler());
   EXPECT_EQ(ierr, PETSC_ERR_ARG_WRONG);
   PETSC_OK(stokes.Destroy());
-  for (Vec *v : {&f, &u, &p}) VecDestroy(v);
+  for (Vec *v : {&f, &u, &p}) PETSC_OK(VecDestroy(v));
 }
 
 TEST(StokesErrors, DivergedKrylovSolveIsAnError) {
@@ -558,12 +563,12 @@ TEST(StokesErrors, DivergedKrylovSolveIsAnError) {
   PETSC_OK(DMCreateGlobalVector(g.cell, &p));
   PETSC_OK(FillRandomForce(g, f));
   PETSC_OK(stokes.Create(g, params));
-  PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
+  PETSC_OK(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr));
   const PetscErrorCode ierr = stokes.Solve(f, u);
-  PetscPopErrorHandler();
+  PETSC_OK(PetscPopErrorHandler());
   EXPECT_EQ(ierr, PETSC_ERR_NOT_CONVERGED);
   PETSC_OK(stokes.Destroy());
-  for (Vec *v : {&f, &u, &p}) VecDestroy(v);
+  for (Vec *v : {&f, &u, &p}) PETSC_OK(VecDestroy(v));
 }
 
 // -fft_wisdom: the first solver writes the file; with the process's wisdom forgotten, a second
@@ -601,7 +606,7 @@ TEST(FluidParams, FftWisdomFileGivesIdenticalPlans) {
   PETSC_OK(VecAXPY(u[1], -1, u[0]));
   PETSC_OK(VecNorm(u[1], NORM_INFINITY, &d));
   EXPECT_EQ(d, 0);
-  for (Vec *v : {&f, &u[0], &u[1]}) VecDestroy(v);
+  for (Vec *v : {&f, &u[0], &u[1]}) PETSC_OK(VecDestroy(v));
   MPI_Barrier(PETSC_COMM_WORLD);
   if (rank == 0) {
     std::remove(params.fft_wisdom.c_str());
@@ -612,9 +617,9 @@ TEST(FluidParams, FftWisdomFileGivesIdenticalPlans) {
 TEST(FluidParams, RejectsNonPositiveViscosity) {
   ScopedOptions opts("-fluid_mu -1");
   FluidParams params;
-  PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
+  PETSC_OK(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr));
   const PetscErrorCode ierr = FluidParamsFromOptions(PETSC_COMM_WORLD, nullptr, params);
-  PetscPopErrorHandler();
+  PETSC_OK(PetscPopErrorHandler());
   EXPECT_EQ(ierr, PETSC_ERR_ARG_OUTOFRANGE);
 }
 
@@ -671,12 +676,12 @@ void ExpectTemporalOrder(FluidSolverType solver, FluidTimeScheme scheme, PetscBo
   for (PetscInt steps : {10, 20, 40}) {
     PetscReal err;
     PETSC_OK(ShearDecayError(tg.grid, params, steps, err));
-    PetscPrintf(PETSC_COMM_WORLD, "  steps %3d  error %.4e\n", (int)steps, (double)err);
+    PETSC_OK(PetscPrintf(PETSC_COMM_WORLD, "  steps %3d  error %.4e\n", (int)steps, (double)err));
     e.push_back(err);
   }
   for (size_t i = 1; i < e.size(); ++i) {
     const PetscReal order = std::log2(e[i - 1] / e[i]);
-    PetscPrintf(PETSC_COMM_WORLD, "  observed order in dt: %.3f\n", (double)order);
+    PETSC_OK(PetscPrintf(PETSC_COMM_WORLD, "  observed order in dt: %.3f\n", (double)order));
     EXPECT_GE(order, min_order);
     EXPECT_LE(order, max_order);
   }
@@ -723,11 +728,11 @@ TEST(Advection, SecondOrderOnSmoothField) {
     PETSC_OK(VecAXPY(a, -1, exact));
     PetscReal err;
     PETSC_OK(VecNorm(a, NORM_INFINITY, &err));
-    PetscPrintf(PETSC_COMM_WORLD, "  N = %3d  |A_h(u) - u.grad u|_max = %.4e\n", (int)n,
-                (double)err);
+    PETSC_OK(PetscPrintf(PETSC_COMM_WORLD, "  N = %3d  |A_h(u) - u.grad u|_max = %.4e\n", (int)n,
+                         (double)err));
     e.push_back(err);
     PETSC_OK(adv.Destroy());
-    for (Vec *v : {&u, &a, &exact}) VecDestroy(v);
+    for (Vec *v : {&u, &a, &exact}) PETSC_OK(VecDestroy(v));
   }
   for (size_t i = 1; i < e.size(); ++i) EXPECT_GE(std::log2(e[i - 1] / e[i]), 1.8);
 }

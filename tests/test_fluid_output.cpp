@@ -7,7 +7,7 @@
 //   - for a general smooth field against face averages and the edge curl averaged over the four
 //     edges around each cell, both evaluated here from the formula, independently of the DMDA.
 // Runs on any number of ranks; with several, the pieces meet on shared point planes.
-#include "fluid_output.hpp"
+#include "io/fluid_output.hpp"
 
 #include <gtest/gtest.h>
 #include <vtkDataArray.h>
@@ -28,6 +28,11 @@
 using namespace flagella;
 
 namespace {
+
+// A PETSc or flagella call that must succeed: ASSERT where the function may return early,
+// EXPECT in functions that return a value.
+#define PETSC_OK(call) ASSERT_EQ((call), 0)
+#define PETSC_EXPECT_OK(call) EXPECT_EQ((call), 0)
 
 using Vec3 = std::array<PetscReal, 3>;
 using VectorField = std::function<Vec3(const Vec3 &)>;
@@ -56,37 +61,32 @@ struct FluidOutputFixture : ::testing::Test {
   void TearDown() override {
     MPI_Barrier(grid.comm);
     if (rank == 0) std::filesystem::remove_all(dir);
-    GridDestroy(grid);
+    PETSC_OK(GridDestroy(grid));
   }
 
   // u at the faces: component c of face (i,j,k) is f(x)_c at that face.
   Vec Faces(const VectorField &f) {
     Vec u;
     PetscScalar ****a;
-    DMCreateGlobalVector(grid.vec, &u);
-    DMDAVecGetArrayDOF(grid.vec, u, &a);
-    ForOwned([&](PetscInt i, PetscInt j, PetscInt k) {
+    PETSC_EXPECT_OK(DMCreateGlobalVector(grid.vec, &u));
+    PETSC_EXPECT_OK(DMDAVecGetArrayDOF(grid.vec, u, &a));
+    PETSC_EXPECT_OK(ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {
       for (int c = 0; c < 3; ++c)
         a[k][j][i][c] = f(GridPoint(grid, Staggering::Face, c, i, j, k))[c];
-    });
-    DMDAVecRestoreArrayDOF(grid.vec, u, &a);
+    }));
+    PETSC_EXPECT_OK(DMDAVecRestoreArrayDOF(grid.vec, u, &a));
     return u;
   }
   Vec Cells(const ScalarField &f) {
     Vec p;
     PetscScalar ***a;
-    DMCreateGlobalVector(grid.cell, &p);
-    DMDAVecGetArray(grid.cell, p, &a);
-    ForOwned([&](PetscInt i, PetscInt j, PetscInt k) {
+    PETSC_EXPECT_OK(DMCreateGlobalVector(grid.cell, &p));
+    PETSC_EXPECT_OK(DMDAVecGetArray(grid.cell, p, &a));
+    PETSC_EXPECT_OK(ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {
       a[k][j][i] = f(GridPoint(grid, Staggering::Cell, 0, i, j, k));
-    });
-    DMDAVecRestoreArray(grid.cell, p, &a);
+    }));
+    PETSC_EXPECT_OK(DMDAVecRestoreArray(grid.cell, p, &a));
     return p;
-  }
-  template <class Body> void ForOwned(Body body) {
-    for (PetscInt k = grid.start[2]; k < grid.start[2] + grid.size[2]; ++k)
-      for (PetscInt j = grid.start[1]; j < grid.start[1] + grid.size[1]; ++j)
-        for (PetscInt i = grid.start[0]; i < grid.start[0] + grid.size[0]; ++i) body(i, j, k);
   }
 
   // Writes, checks the files on disk, and reads the dataset back on rank 0 (nullptr elsewhere).
@@ -173,7 +173,7 @@ TEST_F(FluidOutputFixture, ShearWaveMatchesClosedForm) {
         },
         3, 1e-12);
   }
-  VecDestroy(&u);
+  PETSC_OK(VecDestroy(&u));
 }
 
 TEST_F(FluidOutputFixture, GeneralFieldMatchesAveragedStencils) {
@@ -231,8 +231,8 @@ TEST_F(FluidOutputFixture, GeneralFieldMatchesAveragedStencils) {
         },
         1, 1e-14);
   }
-  VecDestroy(&u);
-  VecDestroy(&p);
+  PETSC_OK(VecDestroy(&u));
+  PETSC_OK(VecDestroy(&p));
 }
 
 } // namespace

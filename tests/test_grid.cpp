@@ -1,6 +1,6 @@
 // Discrete identities of the periodic MAC operators (to round-off, on random fields) and their
 // second-order truncation error on smooth fields. Runs on any number of ranks.
-#include "grid.hpp"
+#include "grid/grid.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,6 +10,11 @@
 using namespace flagella;
 
 namespace {
+
+// A PETSc or flagella call that must succeed: ASSERT where the function may return early,
+// EXPECT in functions that return a value.
+#define PETSC_OK(call) ASSERT_EQ((call), 0)
+#define PETSC_EXPECT_OK(call) EXPECT_EQ((call), 0)
 
 using Field = std::function<PetscReal(PetscReal, PetscReal, PetscReal)>;
 
@@ -24,155 +29,174 @@ struct GridFixture : ::testing::Test {
     ASSERT_EQ(PetscRandomSetFromOptions(rnd), 0);
   }
   void TearDown() override {
-    PetscRandomDestroy(&rnd);
-    GridDestroy(grid);
+    PETSC_OK(PetscRandomDestroy(&rnd));
+    PETSC_OK(GridDestroy(grid));
   }
   Vec Cells() {
     Vec v;
-    DMCreateGlobalVector(grid.cell, &v);
-    VecSetRandom(v, rnd);
+    PETSC_EXPECT_OK(DMCreateGlobalVector(grid.cell, &v));
+    PETSC_EXPECT_OK(VecSetRandom(v, rnd));
     return v;
   }
   Vec Staggered() {
     Vec v;
-    DMCreateGlobalVector(grid.vec, &v);
-    VecSetRandom(v, rnd);
+    PETSC_EXPECT_OK(DMCreateGlobalVector(grid.vec, &v));
+    PETSC_EXPECT_OK(VecSetRandom(v, rnd));
     return v;
   }
 };
 
 PetscReal Norm(Vec v) {
   PetscReal n;
-  VecNorm(v, NORM_INFINITY, &n);
+  PETSC_EXPECT_OK(VecNorm(v, NORM_INFINITY, &n));
   return n;
 }
 
 // ||a - b||_inf / ||b||_inf
 PetscReal RelDiff(Vec a, Vec b) {
   Vec d;
-  VecDuplicate(a, &d);
-  VecWAXPY(d, -1.0, b, a);
+  PETSC_EXPECT_OK(VecDuplicate(a, &d));
+  PETSC_EXPECT_OK(VecWAXPY(d, -1.0, b, a));
   PetscReal r = Norm(d) / Norm(b);
-  VecDestroy(&d);
+  PETSC_EXPECT_OK(VecDestroy(&d));
   return r;
 }
 
 PetscReal Dot(Vec a, Vec b) {
   PetscScalar s;
-  VecDot(a, b, &s);
+  PETSC_EXPECT_OK(VecDot(a, b, &s));
   return PetscRealPart(s);
 }
 
 TEST_F(GridFixture, DivGradIsLaplacian) {
   Vec p = Cells(), g = Staggered(), dg = Cells(), lp = Cells();
-  ApplyGradient(grid, p, g);
-  ApplyDivergence(grid, g, dg);
-  ApplyLaplacian(grid, p, lp);
+  PETSC_OK(ApplyGradient(grid, p, g));
+  PETSC_OK(ApplyDivergence(grid, g, dg));
+  PETSC_OK(ApplyLaplacian(grid, p, lp));
   EXPECT_LT(RelDiff(dg, lp), 1e-14);
-  VecDestroy(&p), VecDestroy(&g), VecDestroy(&dg), VecDestroy(&lp);
+  PETSC_OK(VecDestroy(&p));
+  PETSC_OK(VecDestroy(&g));
+  PETSC_OK(VecDestroy(&dg));
+  PETSC_OK(VecDestroy(&lp));
 }
 
 TEST_F(GridFixture, DivOfCurlAndCurlOfGradVanish) {
   Vec n = Staggered(), c = Staggered(), dc = Cells(), p = Cells(), g = Staggered(),
       cg = Staggered();
-  ApplyCurlEdgeToFace(grid, n, c);
-  ApplyDivergence(grid, c, dc);
+  PETSC_OK(ApplyCurlEdgeToFace(grid, n, c));
+  PETSC_OK(ApplyDivergence(grid, c, dc));
   EXPECT_LT(Norm(dc), 1e-14 * Norm(c) / grid.h);
-  ApplyGradient(grid, p, g);
-  ApplyCurlFaceToEdge(grid, g, cg);
+  PETSC_OK(ApplyGradient(grid, p, g));
+  PETSC_OK(ApplyCurlFaceToEdge(grid, g, cg));
   EXPECT_LT(Norm(cg), 1e-14 * Norm(g) / grid.h);
   EXPECT_GT(Norm(c), 1.0); // the fields themselves are not trivially zero
-  VecDestroy(&n), VecDestroy(&c), VecDestroy(&dc), VecDestroy(&p), VecDestroy(&g), VecDestroy(&cg);
+  PETSC_OK(VecDestroy(&n));
+  PETSC_OK(VecDestroy(&c));
+  PETSC_OK(VecDestroy(&dc));
+  PETSC_OK(VecDestroy(&p));
+  PETSC_OK(VecDestroy(&g));
+  PETSC_OK(VecDestroy(&cg));
 }
 
 TEST_F(GridFixture, CurlsAreAdjoint) {
   Vec u = Staggered(), n = Staggered(), cu = Staggered(), cn = Staggered();
-  ApplyCurlFaceToEdge(grid, u, cu);
-  ApplyCurlEdgeToFace(grid, n, cn);
+  PETSC_OK(ApplyCurlFaceToEdge(grid, u, cu));
+  PETSC_OK(ApplyCurlEdgeToFace(grid, n, cn));
   const PetscReal lhs = Dot(cu, n), rhs = Dot(u, cn);
   EXPECT_NEAR(lhs, rhs, 1e-13 * std::sqrt(Dot(cu, cu) * Dot(n, n)));
-  VecDestroy(&u), VecDestroy(&n), VecDestroy(&cu), VecDestroy(&cn);
+  PETSC_OK(VecDestroy(&u));
+  PETSC_OK(VecDestroy(&n));
+  PETSC_OK(VecDestroy(&cu));
+  PETSC_OK(VecDestroy(&cn));
 }
 
 TEST_F(GridFixture, GradientIsMinusDivergenceTransposed) {
   Vec p = Cells(), u = Staggered(), g = Staggered(), du = Cells();
-  ApplyGradient(grid, p, g);
-  ApplyDivergence(grid, u, du);
+  PETSC_OK(ApplyGradient(grid, p, g));
+  PETSC_OK(ApplyDivergence(grid, u, du));
   EXPECT_NEAR(Dot(g, u), -Dot(p, du), 1e-13 * std::sqrt(Dot(g, g) * Dot(u, u)));
-  VecDestroy(&p), VecDestroy(&u), VecDestroy(&g), VecDestroy(&du);
+  PETSC_OK(VecDestroy(&p));
+  PETSC_OK(VecDestroy(&u));
+  PETSC_OK(VecDestroy(&g));
+  PETSC_OK(VecDestroy(&du));
 }
 
 TEST_F(GridFixture, LaplacianCommutesWithGradientAndCurls) {
   Vec p = Cells(), lp = Cells(), glp = Staggered(), g = Staggered(), lg = Staggered();
-  ApplyLaplacian(grid, p, lp);
-  ApplyGradient(grid, lp, glp);
-  ApplyGradient(grid, p, g);
-  ApplyVectorLaplacian(grid, g, lg);
+  PETSC_OK(ApplyLaplacian(grid, p, lp));
+  PETSC_OK(ApplyGradient(grid, lp, glp));
+  PETSC_OK(ApplyGradient(grid, p, g));
+  PETSC_OK(ApplyVectorLaplacian(grid, g, lg));
   EXPECT_LT(RelDiff(glp, lg), 1e-13);
   Vec u = Staggered(), lu = Staggered(), clu = Staggered(), cu = Staggered(), lcu = Staggered();
-  ApplyVectorLaplacian(grid, u, lu);
-  ApplyCurlFaceToEdge(grid, lu, clu);
-  ApplyCurlFaceToEdge(grid, u, cu);
-  ApplyVectorLaplacian(grid, cu, lcu);
+  PETSC_OK(ApplyVectorLaplacian(grid, u, lu));
+  PETSC_OK(ApplyCurlFaceToEdge(grid, lu, clu));
+  PETSC_OK(ApplyCurlFaceToEdge(grid, u, cu));
+  PETSC_OK(ApplyVectorLaplacian(grid, cu, lcu));
   EXPECT_LT(RelDiff(clu, lcu), 1e-13);
-  VecDestroy(&p), VecDestroy(&lp), VecDestroy(&glp), VecDestroy(&g), VecDestroy(&lg);
-  VecDestroy(&u), VecDestroy(&lu), VecDestroy(&clu), VecDestroy(&cu), VecDestroy(&lcu);
+  PETSC_OK(VecDestroy(&p));
+  PETSC_OK(VecDestroy(&lp));
+  PETSC_OK(VecDestroy(&glp));
+  PETSC_OK(VecDestroy(&g));
+  PETSC_OK(VecDestroy(&lg));
+  PETSC_OK(VecDestroy(&u));
+  PETSC_OK(VecDestroy(&lu));
+  PETSC_OK(VecDestroy(&clu));
+  PETSC_OK(VecDestroy(&cu));
+  PETSC_OK(VecDestroy(&lcu));
 }
 
 TEST(GridOptions, RejectsUnequalSpacing) {
   Grid grid;
-  PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
+  PETSC_OK(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr));
   PetscErrorCode ierr = GridCreate(PETSC_COMM_WORLD, {8, 8, 16}, {1.0, 1.0, 1.0}, grid);
-  PetscPopErrorHandler();
-  EXPECT_NE(ierr, 0);
-  PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
+  PETSC_OK(PetscPopErrorHandler());
+  EXPECT_EQ(ierr, PETSC_ERR_ARG_INCOMP); // h = 1/8 in x, 1/16 in z
+  PETSC_OK(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr));
   ierr = GridCreate(PETSC_COMM_WORLD, {8, 2, 8}, {1.0, 0.25, 1.0}, grid);
-  PetscPopErrorHandler();
-  EXPECT_NE(ierr, 0);
+  PETSC_OK(PetscPopErrorHandler());
+  EXPECT_EQ(ierr, PETSC_ERR_ARG_OUTOFRANGE); // one h, but 2 < 4 cells in y
 }
 
 TEST(GridOptions, ReadsScalarAndVectorForms) {
   Grid grid;
-  PetscOptionsSetValue(nullptr, "-t_grid_n", "6,8,10");
-  PetscOptionsSetValue(nullptr, "-t_domain_length", "3,4,5");
+  PETSC_OK(PetscOptionsSetValue(nullptr, "-t_grid_n", "6,8,10"));
+  PETSC_OK(PetscOptionsSetValue(nullptr, "-t_domain_length", "3,4,5"));
   ASSERT_EQ(GridCreateFromOptions(PETSC_COMM_WORLD, "t_", grid), 0);
   EXPECT_EQ(grid.n[2], 10);
   EXPECT_DOUBLE_EQ(grid.h, 0.5);
-  GridDestroy(grid);
-  PetscOptionsClearValue(nullptr, "-t_grid_n");
-  PetscOptionsClearValue(nullptr, "-t_domain_length");
+  PETSC_OK(GridDestroy(grid));
+  PETSC_OK(PetscOptionsClearValue(nullptr, "-t_grid_n"));
+  PETSC_OK(PetscOptionsClearValue(nullptr, "-t_domain_length"));
 }
 
 // Samples a smooth field at the points of a staggered layout (component c = field index).
 void Sample(const Grid &grid, Staggering where, Vec v, const Field f[3]) {
   PetscScalar ****a;
-  DMDAVecGetArrayDOF(grid.vec, v, &a);
-  for (PetscInt k = grid.start[2]; k < grid.start[2] + grid.size[2]; ++k)
-    for (PetscInt j = grid.start[1]; j < grid.start[1] + grid.size[1]; ++j)
-      for (PetscInt i = grid.start[0]; i < grid.start[0] + grid.size[0]; ++i)
-        for (int c = 0; c < 3; ++c) {
-          auto x = GridPoint(grid, where, c, i, j, k);
-          a[k][j][i][c] = f[c](x[0], x[1], x[2]);
-        }
-  DMDAVecRestoreArrayDOF(grid.vec, v, &a);
+  PETSC_OK(DMDAVecGetArrayDOF(grid.vec, v, &a));
+  PETSC_OK(ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {
+    for (int c = 0; c < 3; ++c) {
+      auto x = GridPoint(grid, where, c, i, j, k);
+      a[k][j][i][c] = f[c](x[0], x[1], x[2]);
+    }
+  }));
+  PETSC_OK(DMDAVecRestoreArrayDOF(grid.vec, v, &a));
 }
 
 void SampleCells(const Grid &grid, Vec v, const Field &f) {
   PetscScalar ***a;
-  DMDAVecGetArray(grid.cell, v, &a);
-  for (PetscInt k = grid.start[2]; k < grid.start[2] + grid.size[2]; ++k)
-    for (PetscInt j = grid.start[1]; j < grid.start[1] + grid.size[1]; ++j)
-      for (PetscInt i = grid.start[0]; i < grid.start[0] + grid.size[0]; ++i) {
-        auto x = GridPoint(grid, Staggering::Cell, 0, i, j, k);
-        a[k][j][i] = f(x[0], x[1], x[2]);
-      }
-  DMDAVecRestoreArray(grid.cell, v, &a);
+  PETSC_OK(DMDAVecGetArray(grid.cell, v, &a));
+  PETSC_OK(ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {
+    auto x = GridPoint(grid, Staggering::Cell, 0, i, j, k);
+    a[k][j][i] = f(x[0], x[1], x[2]);
+  }));
+  PETSC_OK(DMDAVecRestoreArray(grid.cell, v, &a));
 }
 
 // Max-norm truncation errors of G, D, C_fe, C_ef on smooth periodic fields, box of edge 1.
 std::array<PetscReal, 4> TruncationErrors(PetscInt n) {
   Grid grid;
-  GridCreate(PETSC_COMM_WORLD, {n, n, n}, {1.0, 1.0, 1.0}, grid);
+  PETSC_EXPECT_OK(GridCreate(PETSC_COMM_WORLD, {n, n, n}, {1.0, 1.0, 1.0}, grid));
   const PetscReal w = 2 * M_PI;
   Field p = [&](PetscReal x, PetscReal y, PetscReal z) {
     return std::sin(w * x) * std::cos(w * y) * std::sin(2 * w * z);
@@ -204,41 +228,45 @@ std::array<PetscReal, 4> TruncationErrors(PetscInt n) {
   };
 
   Vec pc, dc, dexact, fa, fb, fexact;
-  DMCreateGlobalVector(grid.cell, &pc);
-  VecDuplicate(pc, &dc);
-  VecDuplicate(pc, &dexact);
-  DMCreateGlobalVector(grid.vec, &fa);
-  VecDuplicate(fa, &fb);
-  VecDuplicate(fa, &fexact);
+  PETSC_EXPECT_OK(DMCreateGlobalVector(grid.cell, &pc));
+  PETSC_EXPECT_OK(VecDuplicate(pc, &dc));
+  PETSC_EXPECT_OK(VecDuplicate(pc, &dexact));
+  PETSC_EXPECT_OK(DMCreateGlobalVector(grid.vec, &fa));
+  PETSC_EXPECT_OK(VecDuplicate(fa, &fb));
+  PETSC_EXPECT_OK(VecDuplicate(fa, &fexact));
   std::array<PetscReal, 4> err{};
   auto maxdiff = [](Vec a, Vec b) {
-    VecAXPY(a, -1.0, b);
+    PETSC_EXPECT_OK(VecAXPY(a, -1.0, b));
     return Norm(a);
   };
 
   SampleCells(grid, pc, p);
-  ApplyGradient(grid, pc, fa);
+  PETSC_EXPECT_OK(ApplyGradient(grid, pc, fa));
   Sample(grid, Staggering::Face, fexact, gp);
   err[0] = maxdiff(fa, fexact);
 
   Sample(grid, Staggering::Face, fa, v);
-  ApplyDivergence(grid, fa, dc);
+  PETSC_EXPECT_OK(ApplyDivergence(grid, fa, dc));
   SampleCells(grid, dexact, divv);
   err[1] = maxdiff(dc, dexact);
 
   Sample(grid, Staggering::Face, fa, u);
-  ApplyCurlFaceToEdge(grid, fa, fb);
+  PETSC_EXPECT_OK(ApplyCurlFaceToEdge(grid, fa, fb));
   Sample(grid, Staggering::Edge, fexact, curl);
   err[2] = maxdiff(fb, fexact);
 
   Sample(grid, Staggering::Edge, fa, u);
-  ApplyCurlEdgeToFace(grid, fa, fb);
+  PETSC_EXPECT_OK(ApplyCurlEdgeToFace(grid, fa, fb));
   Sample(grid, Staggering::Face, fexact, curl);
   err[3] = maxdiff(fb, fexact);
 
-  VecDestroy(&pc), VecDestroy(&dc), VecDestroy(&dexact);
-  VecDestroy(&fa), VecDestroy(&fb), VecDestroy(&fexact);
-  GridDestroy(grid);
+  PETSC_EXPECT_OK(VecDestroy(&pc));
+  PETSC_EXPECT_OK(VecDestroy(&dc));
+  PETSC_EXPECT_OK(VecDestroy(&dexact));
+  PETSC_EXPECT_OK(VecDestroy(&fa));
+  PETSC_EXPECT_OK(VecDestroy(&fb));
+  PETSC_EXPECT_OK(VecDestroy(&fexact));
+  PETSC_EXPECT_OK(GridDestroy(grid));
   return err;
 }
 

@@ -1,7 +1,7 @@
 // The IB kernel's moment identities and the spread/interpolate pair: adjointness (the power
 // identity), total force and torque of the spread field. Runs on any number of ranks.
-#include "ib_kernel.hpp"
-#include "ib_transfer.hpp"
+#include "ib/ib_kernel.hpp"
+#include "ib/ib_transfer.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,6 +11,11 @@
 using namespace flagella;
 
 namespace {
+
+// A PETSc or flagella call that must succeed: ASSERT where the function may return early,
+// EXPECT in functions that return a value.
+#define PETSC_OK(call) ASSERT_EQ((call), 0)
+#define PETSC_EXPECT_OK(call) EXPECT_EQ((call), 0)
 
 TEST(Kernel, MomentIdentities) {
   std::mt19937 gen(7);
@@ -45,8 +50,8 @@ struct TransferFixture : ::testing::TestWithParam<int> {
     ASSERT_EQ(transfer.Setup(grid, GetParam()), 0);
   }
   void TearDown() override {
-    transfer.Destroy();
-    GridDestroy(grid);
+    PETSC_OK(transfer.Destroy());
+    PETSC_OK(GridDestroy(grid));
   }
   // Identical on every rank (same seed), as the rods are.
   std::vector<Vec3> Random(size_t count, double lo, double hi) {
@@ -61,12 +66,12 @@ TEST_P(TransferFixture, PowerIdentity) {
   // Positions anywhere in R^3, including outside the box: kernel indices wrap.
   const auto X = Random(40, -3, 5), f = Random(40, -1, 1), n = Random(40, -1, 1);
   Vec u, fb;
-  DMCreateGlobalVector(grid.vec, &u);
-  DMCreateGlobalVector(grid.vec, &fb);
+  PETSC_OK(DMCreateGlobalVector(grid.vec, &u));
+  PETSC_OK(DMCreateGlobalVector(grid.vec, &fb));
   PetscRandom rnd;
-  PetscRandomCreate(PETSC_COMM_WORLD, &rnd);
-  VecSetRandom(u, rnd);
-  PetscRandomDestroy(&rnd);
+  PETSC_OK(PetscRandomCreate(PETSC_COMM_WORLD, &rnd));
+  PETSC_OK(VecSetRandom(u, rnd));
+  PETSC_OK(PetscRandomDestroy(&rnd));
   std::vector<Vec3> U, W;
   ASSERT_EQ(transfer.Spread(X, f, n, fb), 0);
   ASSERT_EQ(transfer.Interpolate(u, X, U, W), 0);
@@ -76,30 +81,29 @@ TEST_P(TransferFixture, PowerIdentity) {
     scale += f[k].norm() * U[k].norm() + n[k].norm() * W[k].norm();
   }
   PetscScalar eulerian;
-  VecDot(fb, u, &eulerian);
+  PETSC_OK(VecDot(fb, u, &eulerian));
   eulerian *= grid.cell_volume();
   EXPECT_NEAR(lagrangian, eulerian, 1e-13 * scale);
   EXPECT_GT(scale, 1.0);
-  VecDestroy(&u);
-  VecDestroy(&fb);
+  PETSC_OK(VecDestroy(&u));
+  PETSC_OK(VecDestroy(&fb));
 }
 
 // Sums over the owned faces of component c of weight(x) * fb_c, summed over ranks.
 Vec3 FaceMoment(const Grid &grid, Vec fb,
                 const std::function<Vec3(const Vec3 &, const Vec3 &)> &g) {
   const PetscScalar ****a;
-  DMDAVecGetArrayDOFRead(grid.vec, fb, &a);
+  PETSC_EXPECT_OK(DMDAVecGetArrayDOFRead(grid.vec, fb, &a));
   Vec3 total = Vec3::Zero();
-  for (PetscInt k = grid.start[2]; k < grid.start[2] + grid.size[2]; ++k)
-    for (PetscInt j = grid.start[1]; j < grid.start[1] + grid.size[1]; ++j)
-      for (PetscInt i = grid.start[0]; i < grid.start[0] + grid.size[0]; ++i)
-        for (int c = 0; c < 3; ++c) {
-          const auto p = GridPoint(grid, Staggering::Face, c, i, j, k);
-          Vec3 fc = Vec3::Zero();
-          fc[c] = a[k][j][i][c];
-          total += g(Vec3(p[0], p[1], p[2]), fc) * grid.cell_volume();
-        }
-  DMDAVecRestoreArrayDOFRead(grid.vec, fb, &a);
+  PETSC_EXPECT_OK(ForOwned(grid, [&](PetscInt i, PetscInt j, PetscInt k) {
+    for (int c = 0; c < 3; ++c) {
+      const auto p = GridPoint(grid, Staggering::Face, c, i, j, k);
+      Vec3 fc = Vec3::Zero();
+      fc[c] = a[k][j][i][c];
+      total += g(Vec3(p[0], p[1], p[2]), fc) * grid.cell_volume();
+    }
+  }));
+  PETSC_EXPECT_OK(DMDAVecRestoreArrayDOFRead(grid.vec, fb, &a));
   MPI_Allreduce(MPI_IN_PLACE, total.data(), 3, MPI_DOUBLE, MPI_SUM, grid.comm);
   return total;
 }
@@ -109,7 +113,7 @@ TEST_P(TransferFixture, SpreadConservesForceAndTorque) {
   const double margin = 2.5 * GetParam() * grid.h;
   const auto X = Random(30, margin, 2.0 - margin), f = Random(30, -1, 1), n = Random(30, -1, 1);
   Vec fb;
-  DMCreateGlobalVector(grid.vec, &fb);
+  PETSC_OK(DMCreateGlobalVector(grid.vec, &fb));
   ASSERT_EQ(transfer.Spread(X, f, n, fb), 0);
   Vec3 force = Vec3::Zero(), torque = Vec3::Zero();
   for (size_t k = 0; k < X.size(); ++k) {
@@ -121,7 +125,7 @@ TEST_P(TransferFixture, SpreadConservesForceAndTorque) {
       FaceMoment(grid, fb, [](const Vec3 &x, const Vec3 &v) { return Vec3(x.cross(v)); });
   EXPECT_LT((grid_force - force).norm(), 1e-12 * X.size());
   EXPECT_LT((grid_torque - torque).norm(), 1e-12 * X.size());
-  VecDestroy(&fb);
+  PETSC_OK(VecDestroy(&fb));
 }
 
 INSTANTIATE_TEST_SUITE_P(KernelWidth, TransferFixture, ::testing::Values(1, 2));
@@ -130,11 +134,11 @@ TEST(Transfer, RejectsBadKernelWidth) {
   Grid grid;
   ASSERT_EQ(GridCreate(PETSC_COMM_WORLD, {8, 8, 8}, {1.0, 1.0, 1.0}, grid), 0);
   IBTransfer t;
-  PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
-  EXPECT_NE(t.Setup(grid, 0), 0);
-  EXPECT_NE(t.Setup(grid, 3), 0); // 4 m = 12 cells > 8
-  PetscPopErrorHandler();
-  GridDestroy(grid);
+  PETSC_OK(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr));
+  EXPECT_EQ(t.Setup(grid, 0), PETSC_ERR_ARG_OUTOFRANGE); // width outside [1, 8]
+  EXPECT_EQ(t.Setup(grid, 3), PETSC_ERR_ARG_INCOMP);     // 4 m = 12 cells > 8
+  PETSC_OK(PetscPopErrorHandler());
+  PETSC_OK(GridDestroy(grid));
 }
 
 } // namespace

@@ -1,7 +1,7 @@
 // Time steps beyond the explicit limit: the stability limit of the paper's explicit Euler
 // scheme, the split scheme (local part implicit, the rest explicit) far past it, and the
 // convergence orders in dt of the split Rosenbrock and of backward Euler.
-#include "simulation.hpp"
+#include "run/simulation.hpp"
 
 #include <gtest/gtest.h>
 
@@ -15,6 +15,11 @@ using namespace flagella;
 using Eigen::Vector3d;
 
 namespace {
+
+// A PETSc or flagella call that must succeed: ASSERT where the function may return early,
+// EXPECT in functions that return a value.
+#define PETSC_OK(call) ASSERT_EQ((call), 0)
+#define PETSC_EXPECT_OK(call) EXPECT_EQ((call), 0)
 
 // The paper's rod and fluid (Table I defaults) on a coarse 16^3 grid, h = 0.625 um. The
 // explicit Euler limit of this scene over 5 ms is in [1.00e-5, 1.07e-5) s
@@ -33,17 +38,18 @@ struct Outcome {
 Outcome RunScene(const std::string &options) {
   char tmpl[] = "/tmp/flagella_implicit_XXXXXX";
   const std::string dir = mkdtemp(tmpl);
-  PetscOptionsClear(nullptr);
-  PetscOptionsInsertString(nullptr, (kScene + options + " -output_dir " + dir).c_str());
+  PETSC_EXPECT_OK(PetscOptionsClear(nullptr));
+  PETSC_EXPECT_OK(
+      PetscOptionsInsertString(nullptr, (kScene + options + " -output_dir " + dir).c_str()));
   Simulation sim;
   Outcome out;
   EXPECT_EQ(sim.Setup(PETSC_COMM_SELF), 0);
   EXPECT_EQ(sim.Run(), 0);
   out.stopped = sim.Stopped();
   out.reason = sim.StopReason();
-  RodStateGetNodes(sim.Rods(), sim.State(), out.nodes);
-  sim.Destroy();
-  PetscOptionsClear(nullptr);
+  PETSC_EXPECT_OK(RodStateGetNodes(sim.Rods(), sim.State(), out.nodes));
+  PETSC_EXPECT_OK(sim.Destroy());
+  PETSC_EXPECT_OK(PetscOptionsClear(nullptr));
   std::filesystem::remove_all(dir);
   return out;
 }
@@ -135,13 +141,13 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   // between rods alone.
   char tmpl[] = "/tmp/flagella_implicit_XXXXXX";
   const std::string dir = mkdtemp(tmpl);
-  PetscOptionsClear(nullptr);
-  PetscOptionsInsertString(nullptr,
-                           (kScene +
-                            " -rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.03,5,2 "
-                            "-ts_type rosw -ts_dt 1e-5 -ts_max_time 1e-5 -output_dir " +
-                            dir)
-                               .c_str());
+  PETSC_OK(PetscOptionsClear(nullptr));
+  PETSC_OK(PetscOptionsInsertString(
+      nullptr, (kScene +
+                " -rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.03,5,2 "
+                "-ts_type rosw -ts_dt 1e-5 -ts_max_time 1e-5 -output_dir " +
+                dir)
+                   .c_str()));
   Simulation sim;
   ASSERT_EQ(sim.Setup(PETSC_COMM_SELF), 0);
   TS ts = sim.Stepper();
@@ -149,45 +155,54 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   ASSERT_EQ(TSSetUp(ts), 0);
   const PetscInt rod1 = kRodNodeDof * sim.Rods().offset[1], n = kRodNodeDof * sim.Rods().NumNodes();
   Vec Y = sim.State(), Ydot, V, Yp, Ym, Fp, Fm, JV;
-  VecDuplicate(Y, &Ydot), VecDuplicate(Y, &V), VecDuplicate(Y, &Yp), VecDuplicate(Y, &Ym);
-  VecDuplicate(Y, &Fp), VecDuplicate(Y, &Fm), VecDuplicate(Y, &JV);
-  VecZeroEntries(Ydot);
+  PETSC_OK(VecDuplicate(Y, &Ydot));
+  PETSC_OK(VecDuplicate(Y, &V));
+  PETSC_OK(VecDuplicate(Y, &Yp));
+  PETSC_OK(VecDuplicate(Y, &Ym));
+  PETSC_OK(VecDuplicate(Y, &Fp));
+  PETSC_OK(VecDuplicate(Y, &Fm));
+  PETSC_OK(VecDuplicate(Y, &JV));
+  PETSC_OK(VecZeroEntries(Ydot));
   // A smooth perturbation of rod 1's positions (node k moves by (sin, cos, 0) of 0.3 k).
   PetscScalar *v;
-  VecZeroEntries(V);
-  VecGetArray(V, &v);
+  PETSC_OK(VecZeroEntries(V));
+  PETSC_OK(VecGetArray(V, &v));
   for (PetscInt i = rod1; i < n; i += kRodNodeDof) {
     const double k = (i - rod1) / kRodNodeDof;
     v[i] = std::sin(0.3 * k), v[i + 1] = std::cos(0.3 * k);
   }
-  VecRestoreArray(V, &v);
+  PETSC_OK(VecRestoreArray(V, &v));
   const double eps = 1e-7, shift = 1e5, t = 0;
-  VecWAXPY(Yp, eps, V, Y), VecWAXPY(Ym, -eps, V, Y);
+  PETSC_OK(VecWAXPY(Yp, eps, V, Y));
+  PETSC_OK(VecWAXPY(Ym, -eps, V, Y));
   ASSERT_EQ(TSComputeIFunction(ts, t, Yp, Ydot, Fp, PETSC_TRUE), 0);
   ASSERT_EQ(TSComputeIFunction(ts, t, Ym, Ydot, Fm, PETSC_TRUE), 0);
-  VecAXPY(Fp, -1, Fm), VecScale(Fp, 1 / (2 * eps)); // dF/dY V
+  PETSC_OK(VecAXPY(Fp, -1, Fm));
+  PETSC_OK(VecScale(Fp, 1 / (2 * eps))); // dF/dY V
   Mat A, B;
   ASSERT_EQ(TSGetIJacobian(ts, &A, &B, nullptr, nullptr), 0);
   ASSERT_EQ(TSComputeIJacobian(ts, t, Y, Ydot, shift, A, B, PETSC_TRUE), 0);
-  MatMult(B, V, JV);
-  VecAXPY(JV, -shift, V); // (shift I - dL/dY) V - shift V = dF/dY V
+  PETSC_OK(MatMult(B, V, JV));
+  PETSC_OK(VecAXPY(JV, -shift, V)); // (shift I - dL/dY) V - shift V = dF/dY V
   const PetscScalar *fd, *jv;
-  VecGetArrayRead(Fp, &fd), VecGetArrayRead(JV, &jv);
+  PETSC_OK(VecGetArrayRead(Fp, &fd));
+  PETSC_OK(VecGetArrayRead(JV, &jv));
   double rod0_fd = 0, rod0_err = 0, all_fd = 0, all_err = 0;
   for (PetscInt i = 0; i < n; ++i) {
     const double e = std::abs(fd[i] - jv[i]), m = std::abs(fd[i]);
     all_fd = std::max(all_fd, m), all_err = std::max(all_err, e);
     if (i < rod1) rod0_fd = std::max(rod0_fd, m), rod0_err = std::max(rod0_err, e);
   }
-  VecRestoreArrayRead(Fp, &fd), VecRestoreArrayRead(JV, &jv);
+  PETSC_OK(VecRestoreArrayRead(Fp, &fd));
+  PETSC_OK(VecRestoreArrayRead(JV, &jv));
   std::printf("rows of rod 0: |dF/dY V| %.3e, error %.3e; all rows: %.3e, error %.3e\n", rod0_fd,
               rod0_err, all_fd, all_err);
   EXPECT_GT(rod0_fd, 1e-3 * all_fd); // rod 0 does feel rod 1
   EXPECT_LT(rod0_err, 1e-5 * rod0_fd);
   EXPECT_LT(all_err, 1e-5 * all_fd);
-  for (Vec *w : {&Ydot, &V, &Yp, &Ym, &Fp, &Fm, &JV}) VecDestroy(w);
-  sim.Destroy();
-  PetscOptionsClear(nullptr);
+  for (Vec *w : {&Ydot, &V, &Yp, &Ym, &Fp, &Fm, &JV}) PETSC_OK(VecDestroy(w));
+  PETSC_OK(sim.Destroy());
+  PETSC_OK(PetscOptionsClear(nullptr));
   std::filesystem::remove_all(dir);
 }
 

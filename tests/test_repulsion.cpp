@@ -1,8 +1,8 @@
 // Repulsion between rods: pairwise balance, direction, range, and the cell list against a
 // direct sum over all pairs; its Jacobian, and the near-field mobility that moves the rods
 // by it in the implicit part.
-#include "near_field.hpp"
-#include "repulsion.hpp"
+#include "ib/near_field.hpp"
+#include "ib/repulsion.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,9 +1,10 @@
 // Checkpoint and restart: a run of 2n steps and a run of n steps restarted for n more give
 // identical states and identical diagnostics rows, for the Stokes and Navier-Stokes models.
-#include "simulation.hpp"
+#include "run/simulation.hpp"
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -11,6 +12,11 @@
 using namespace flagella;
 
 namespace {
+
+// A PETSc or flagella call that must succeed: ASSERT where the function may return early,
+// EXPECT in functions that return a value.
+#define PETSC_OK(call) ASSERT_EQ((call), 0)
+#define PETSC_EXPECT_OK(call) EXPECT_EQ((call), 0)
 
 const std::string kScene =
     "-grid_n 16 -domain_length 4 -rods 2 -rod_length 1.5 "
@@ -28,6 +34,20 @@ void RemoveDir(const std::string &dir) {
   MPI_Barrier(PETSC_COMM_WORLD);
 }
 
+// A new directory from mkdtemp(prefix + "XXXXXX") on rank 0, the same on every rank: tests that
+// ctest runs at once (restart, restart_np2) never share one.
+std::string SharedTempDir(const std::string &prefix) {
+  PetscMPIInt rank;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+  std::string dir = (std::filesystem::temp_directory_path() / (prefix + "XXXXXX")).string();
+  int made = 1;
+  if (rank == 0) made = mkdtemp(dir.data()) != nullptr;
+  MPI_Bcast(&made, 1, MPI_INT, 0, PETSC_COMM_WORLD);
+  MPI_Bcast(dir.data(), (int)dir.size(), MPI_CHAR, 0, PETSC_COMM_WORLD);
+  EXPECT_TRUE(made) << dir;
+  return dir;
+}
+
 std::string Slurp(const std::string &path) {
   std::ifstream in(path);
   std::stringstream s;
@@ -37,10 +57,10 @@ std::string Slurp(const std::string &path) {
 
 // Runs to `steps` steps in `dir`; returns the final state.
 std::vector<PetscScalar> RunSteps(const std::string &options, const std::string &dir, int steps) {
-  PetscOptionsClear(nullptr);
-  PetscOptionsInsertString(
+  PETSC_EXPECT_OK(PetscOptionsClear(nullptr));
+  PETSC_EXPECT_OK(PetscOptionsInsertString(
       nullptr,
-      (options + " -output_dir " + dir + " -ts_max_steps " + std::to_string(steps)).c_str());
+      (options + " -output_dir " + dir + " -ts_max_steps " + std::to_string(steps)).c_str()));
   Simulation sim;
   std::vector<PetscScalar> y;
   EXPECT_EQ(sim.Setup(PETSC_COMM_WORLD), 0);
@@ -48,12 +68,12 @@ std::vector<PetscScalar> RunSteps(const std::string &options, const std::string 
   EXPECT_FALSE(sim.Stopped()) << sim.StopReason();
   const PetscScalar *a;
   PetscInt n;
-  VecGetLocalSize(sim.State(), &n);
-  VecGetArrayRead(sim.State(), &a);
+  PETSC_EXPECT_OK(VecGetLocalSize(sim.State(), &n));
+  PETSC_EXPECT_OK(VecGetArrayRead(sim.State(), &a));
   y.assign(a, a + n);
-  VecRestoreArrayRead(sim.State(), &a);
-  sim.Destroy();
-  PetscOptionsClear(nullptr);
+  PETSC_EXPECT_OK(VecRestoreArrayRead(sim.State(), &a));
+  PETSC_EXPECT_OK(sim.Destroy());
+  PETSC_EXPECT_OK(PetscOptionsClear(nullptr));
   return y;
 }
 
@@ -61,9 +81,8 @@ class Restart : public ::testing::TestWithParam<const char *> {};
 
 TEST_P(Restart, ContinuesExactly) {
   const std::string scene = kScene + " " + GetParam();
-  const std::string base = std::filesystem::temp_directory_path() / "flagella_restart";
-  const std::string whole = base + "_whole", split = base + "_split";
-  RemoveDir(whole), RemoveDir(split);
+  const std::string whole = SharedTempDir("flagella_restart_whole_"),
+                    split = SharedTempDir("flagella_restart_split_");
   const int n = 120;
   // 120 steps of 5e-7 s = 6e-5 s: checkpoints every 3e-5 s fall on steps 60 and 120.
   const auto a = RunSteps(scene + " -checkpoint_interval 3e-5", whole, 2 * n);
@@ -92,23 +111,23 @@ INSTANTIATE_TEST_SUITE_P(Models, Restart,
                                            "-ib_repulsion_distance 0.08"));
 
 TEST(RestartErrors, MismatchedRodsOrGridAreRejected) {
-  const std::string dir = std::filesystem::temp_directory_path() / "flagella_restart_bad";
-  RemoveDir(dir);
+  const std::string dir = SharedTempDir("flagella_restart_bad_");
   RunSteps(kScene + " -checkpoint_interval 1e-5", dir, 20);
   const std::string file = dir + "/checkpoint_20.h5";
   ASSERT_TRUE(std::filesystem::exists(file));
   for (const char *bad : {"-grid_n 32", "-rod_length 2", "-rods 1"}) {
-    PetscOptionsClear(nullptr);
-    PetscOptionsInsertString(nullptr, (kScene + " " + bad + " -restart " + file + " -output_dir " +
-                                       dir + " -allow_unused_options")
-                                          .c_str());
+    PETSC_OK(PetscOptionsClear(nullptr));
+    PETSC_OK(PetscOptionsInsertString(nullptr, (kScene + " " + bad + " -restart " + file +
+                                                " -output_dir " + dir + " -allow_unused_options")
+                                                   .c_str()));
     Simulation sim;
-    PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
-    EXPECT_NE(sim.Setup(PETSC_COMM_WORLD), 0) << bad;
-    PetscPopErrorHandler();
-    sim.Destroy();
+    PETSC_OK(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr));
+    // Simulation::ReadCheckpoint: rod count, node count or grid differ from the checkpoint's.
+    EXPECT_EQ(sim.Setup(PETSC_COMM_WORLD), PETSC_ERR_ARG_INCOMP) << bad;
+    PETSC_OK(PetscPopErrorHandler());
+    PETSC_OK(sim.Destroy());
   }
-  PetscOptionsClear(nullptr);
+  PETSC_OK(PetscOptionsClear(nullptr));
   RemoveDir(dir);
 }
 

@@ -1,6 +1,7 @@
 // Tests of the rod options, the motor, the state Vec layer and the local drag model,
 // including the relaxation of a free rod to the rest helix of eq. 10 (options/rest_helix.opts).
-#include "rod_drag.hpp"
+#include "rod/diagnostics.hpp"
+#include "rod/rod_drag.hpp"
 
 #include <gtest/gtest.h>
 #include <petscsys.h>

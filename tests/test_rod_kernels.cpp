@@ -1,7 +1,8 @@
 // Tests of the Kirchhoff rod kernels (rod_kernels.hpp): exact balance of the nodal loads,
 // second-order consistency with the continuum equilibrium equations (eq. 14-19), invariance
 // under rigid motions, the variational force, and the discrete rest rod.
-#include "rod_kernels.hpp"
+#include "rod/diagnostics.hpp"
+#include "rod/rod_kernels.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // Rod output read back through VTK's own XML readers: one poly line per rod, node order,
 // the named arrays; and the .pvd index lists the datasets with their times.
-#include "vtk_output.hpp"
+#include "io/vtk_output.hpp"
 
 #include <gtest/gtest.h>
 #include <vtkCellArray.h>

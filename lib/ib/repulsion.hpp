@@ -1,0 +1,55 @@
+// Repulsion between different flagella (Lim & Peskin 2012, eq. 27-28; DESIGN.md section 6).
+//
+// Points X(s), X(s') on different rods closer than D repel with the force density
+//   f^r(s, s') = c_r (1 - |X(s) - X(s')| / D) (X(s) - X(s')) / |X(s) - X(s')|,
+// summed over the nodes s' of the other rods (eq. 27 sums, it does not integrate, over s').
+// As a point force on node k this is f^r ds; for a pair of nodes of rods with different
+// spacings the mean spacing of the two is used, so that every pair sums to zero exactly.
+// The force is applied to the fluid along X_k - X_l (it pushes the rods apart).
+// Caveat: images across the periodic boundary do not repel; rods must not approach each
+// other through it.
+#pragma once
+
+#include <Eigen/Dense>
+
+#include <vector>
+
+namespace flagella {
+
+struct RepulsionParams {
+  double distance = 0.04; // D (um)
+  double stiffness = 200; // c_r (g/s^2)
+  // RepulsionJacobian also lists the pairs not in contact that close within jacobian_steps
+  // steps at their current rate, up to jacobian_reach D apart (see there).
+  double jacobian_reach = 3;
+  double jacobian_steps = 2;
+};
+
+// Adds the repulsion point forces to f (one entry per node). rod[k] is the rod of node k,
+// ds[k] its Lagrangian spacing. Uses a cell list of cell edge D, so the cost is linear in
+// the number of nodes for well-separated rods. Returns the number of interacting pairs.
+long AddRepulsion(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
+                  const std::vector<int> &rod, const std::vector<double> &ds,
+                  std::vector<Eigen::Vector3d> &f);
+
+// d f_k / d X_l of one interacting pair, k and l on different rods (a 3x3 block).
+struct CrossRodBlock {
+  int k, l;
+  Eigen::Matrix3d dfdx;
+};
+// The blocks d f_k/d X_l and d f_l/d X_k of every pair in contact (closer than D), with their
+// exact derivative (each pair's force depends on X_k - X_l only, so d f_k/d X_k = -d f_k/d X_l:
+// the self blocks are not listed). With jacobian_steps > 0 and the step dt, also every pair
+// closer than jacobian_reach D that closes within jacobian_steps steps at its current rate of
+// approach, d + min(0, d') jacobian_steps dt < D with d' = (V_k - V_l).(X_k - X_l) / d, given
+// the nodes' velocities V (without V: every pair closer than jacobian_reach D), with
+// the stiffness it takes on at contact (the limit of the exact derivative at d -> D from inside:
+// -c/D along the line of centres, nothing across it). The implicit part of a split step
+// (implicit_split.hpp) then holds the springs that the step can close instead of meeting them
+// explicitly; pairs that stay apart or separate keep their free motion.
+void RepulsionJacobian(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
+                       const std::vector<int> &rod, const std::vector<double> &ds,
+                       std::vector<CrossRodBlock> &blocks,
+                       const std::vector<Eigen::Vector3d> *V = nullptr, double dt = 0);
+
+} // namespace flagella

@@ -1,0 +1,165 @@
+// Checkpoint files (the layout is in checkpoint.hpp).
+#include "io/checkpoint.hpp"
+
+#include <petscviewerhdf5.h>
+
+#include <cstdio>
+#include <fstream>
+
+namespace flagella {
+
+namespace {
+
+// A Vec on `comm` with all `n` entries on rank 0 (filled from `data` there), so that a
+// sequential array can go through the parallel HDF5 viewer.
+PetscErrorCode CreateRootVec(MPI_Comm comm, const char *name, PetscInt n, Vec *v) {
+  PetscMPIInt rank;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  PetscCall(VecCreateMPI(comm, rank == 0 ? n : 0, PETSC_DETERMINE, v));
+  PetscCall(PetscObjectSetName((PetscObject)*v, name));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode WriteRootArray(PetscViewer viewer, MPI_Comm comm, const char *name,
+                              const PetscScalar *data, PetscInt n) {
+  Vec v;
+  PetscScalar *a;
+  PetscFunctionBeginUser;
+  PetscCall(CreateRootVec(comm, name, n, &v));
+  PetscCall(VecGetArray(v, &a));
+  PetscInt local;
+  PetscCall(VecGetLocalSize(v, &local));
+  for (PetscInt i = 0; i < local; ++i) a[i] = data[i];
+  PetscCall(VecRestoreArray(v, &a));
+  PetscCall(VecView(v, viewer));
+  PetscCall(VecDestroy(&v));
+  PetscFunctionReturn(0);
+}
+
+// Reads a dataset written by WriteRootArray into `data` (size n) on every rank.
+PetscErrorCode ReadRootArray(PetscViewer viewer, MPI_Comm comm, const char *name, PetscScalar *data,
+                             PetscInt n) {
+  Vec v;
+  const PetscScalar *a;
+  PetscInt size;
+  PetscFunctionBeginUser;
+  PetscCall(CreateRootVec(comm, name, n, &v));
+  PetscCall(VecLoad(v, viewer));
+  PetscCall(VecGetSize(v, &size));
+  PetscCheck(size == n, comm, PETSC_ERR_FILE_UNEXPECTED,
+             "-restart: dataset /%s has %" PetscInt_FMT " values, this run needs %" PetscInt_FMT,
+             name, size, n);
+  PetscCall(VecGetArrayRead(v, &a));
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  if (rank == 0)
+    for (PetscInt i = 0; i < n; ++i) data[i] = a[i];
+  PetscCall(VecRestoreArrayRead(v, &a));
+  PetscCall(VecDestroy(&v));
+  PetscCallMPI(MPI_Bcast(data, (int)n, MPIU_SCALAR, 0, comm));
+  PetscFunctionReturn(0);
+}
+
+// The scalar attributes of /rods, in the order they are written.
+template <class F> PetscErrorCode ForEachAttribute(Checkpoint &c, F &&f) {
+  PetscFunctionBeginUser;
+  PetscCall(f("time", PETSC_REAL, &c.time));
+  PetscCall(f("step", PETSC_INT, &c.step));
+  PetscCall(f("dt", PETSC_REAL, &c.dt));
+  PetscCall(f("next_output", PETSC_REAL, &c.next_output));
+  PetscCall(f("next_checkpoint", PETSC_REAL, &c.next_checkpoint));
+  PetscCall(f("rod_count", PETSC_INT, &c.rod_count));
+  PetscCall(f("nodes", PETSC_INT, &c.nodes));
+  PetscCall(f("markers", PETSC_INT, &c.markers));
+  PetscCall(f("marker_seedings", PETSC_INT, &c.marker_seedings));
+  for (int d = 0; d < 3; ++d)
+    PetscCall(f(("grid_n" + std::to_string(d)).c_str(), PETSC_INT, &c.grid_n[d]));
+  PetscFunctionReturn(0);
+}
+
+} // namespace
+
+PetscErrorCode CheckpointWrite(MPI_Comm comm, const std::string &path, const Checkpoint &c) {
+  const std::string tmp = path + ".tmp";
+  PetscViewer viewer;
+  char *options;
+  PetscMPIInt rank;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  PetscCall(PetscViewerHDF5Open(comm, tmp.c_str(), FILE_MODE_WRITE, &viewer));
+  PetscCall(WriteRootArray(viewer, comm, "rods", c.state.data(), (PetscInt)c.state.size()));
+  if (!c.tip_phase.empty())
+    PetscCall(WriteRootArray(viewer, comm, "tip_phase", c.tip_phase.data(),
+                             (PetscInt)c.tip_phase.size()));
+  if (c.fluid_velocity) {
+    PetscCall(PetscObjectSetName((PetscObject)c.fluid_velocity, "fluid_velocity"));
+    PetscCall(VecView(c.fluid_velocity, viewer));
+  }
+  if (c.markers) {
+    PetscCall(WriteRootArray(viewer, comm, "markers", c.marker_positions.data(), 3 * c.markers));
+    PetscCall(
+        WriteRootArray(viewer, comm, "marker_seed_time", c.marker_seed_time.data(), c.markers));
+  }
+  Checkpoint header = c;
+  PetscCall(ForEachAttribute(header, [&](const char *name, PetscDataType type, void *value) {
+    return PetscViewerHDF5WriteAttribute(viewer, "rods", name, type, value);
+  }));
+  PetscCall(PetscOptionsGetAll(nullptr, &options));
+  PetscCall(PetscViewerHDF5WriteAttribute(viewer, "rods", "options", PETSC_STRING, options));
+  PetscCall(PetscFree(options));
+  PetscCall(PetscViewerDestroy(&viewer));
+  int renamed = 0;
+  if (rank == 0) renamed = std::rename(tmp.c_str(), path.c_str()) == 0;
+  PetscCallMPI(MPI_Bcast(&renamed, 1, MPI_INT, 0, comm));
+  PetscCheck(renamed, comm, PETSC_ERR_FILE_WRITE, "cannot rename %s to %s", tmp.c_str(),
+             path.c_str());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CheckpointReadHeader(MPI_Comm comm, const std::string &path, Checkpoint &c) {
+  PetscViewer viewer;
+  PetscFunctionBeginUser;
+  {
+    std::ifstream probe(path);
+    int readable = (bool)probe;
+    PetscCallMPI(MPI_Bcast(&readable, 1, MPI_INT, 0, comm));
+    PetscCheck(readable, comm, PETSC_ERR_FILE_OPEN, "-restart %s: cannot read the file",
+               path.c_str());
+  }
+  PetscCall(PetscViewerHDF5Open(comm, path.c_str(), FILE_MODE_READ, &viewer));
+  PetscBool has;
+  PetscCall(PetscViewerHDF5HasAttribute(viewer, "rods", "step", &has));
+  PetscCheck(has, comm, PETSC_ERR_FILE_UNEXPECTED,
+             "-restart %s: not a flagella checkpoint (no /rods with a step)", path.c_str());
+  PetscCall(ForEachAttribute(c, [&](const char *name, PetscDataType type, void *value) {
+    return PetscViewerHDF5ReadAttribute(viewer, "rods", name, type, nullptr, value);
+  }));
+  PetscCall(PetscViewerDestroy(&viewer));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CheckpointReadData(MPI_Comm comm, const std::string &path, Checkpoint &c) {
+  PetscViewer viewer;
+  PetscFunctionBeginUser;
+  PetscCall(PetscViewerHDF5Open(comm, path.c_str(), FILE_MODE_READ, &viewer));
+  PetscCall(ReadRootArray(viewer, comm, "rods", c.state.data(), (PetscInt)c.state.size()));
+  if (!c.tip_phase.empty())
+    PetscCall(
+        ReadRootArray(viewer, comm, "tip_phase", c.tip_phase.data(), (PetscInt)c.tip_phase.size()));
+  if (c.fluid_velocity) {
+    PetscCall(PetscObjectSetName((PetscObject)c.fluid_velocity, "fluid_velocity"));
+    PetscCall(VecLoad(c.fluid_velocity, viewer));
+  }
+  c.marker_positions.resize(3 * c.markers);
+  c.marker_seed_time.resize(c.markers);
+  if (c.markers) {
+    PetscCall(ReadRootArray(viewer, comm, "markers", c.marker_positions.data(), 3 * c.markers));
+    PetscCall(
+        ReadRootArray(viewer, comm, "marker_seed_time", c.marker_seed_time.data(), c.markers));
+  }
+  PetscCall(PetscViewerDestroy(&viewer));
+  PetscFunctionReturn(0);
+}
+
+} // namespace flagella

@@ -1,0 +1,40 @@
+// Checkpoints of a run: one HDF5 file per checkpoint (PETSc's HDF5 viewer), holding
+//   /rods              the Lagrangian state Vec (rod.hpp layout), written by rank 0
+//   /tip_phase         the unwrapped tip phase of every pair (when there are two or more rods)
+//   /fluid_velocity    the face velocity of a fluid model that carries one (Navier-Stokes)
+//   /markers           the tracer markers' positions x0,y0,z0,x1,... (when there are markers)
+//   /marker_seed_time  their seeding times
+//   attributes of /rods: time, step, dt, next_output, next_checkpoint, rod_count, nodes,
+//   markers, marker_seedings, grid_n0, grid_n1, grid_n2 (0 without a grid), and options (the
+//   resolved options database as text).
+// A checkpoint is written as <path>.tmp and renamed when complete, so a crash never leaves a
+// truncated checkpoint under its final name.
+#pragma once
+
+#include <petscvec.h>
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace flagella {
+
+struct Checkpoint {
+  // The header: the attributes.
+  PetscReal time = 0, dt = 0, next_output = 0, next_checkpoint = 0;
+  PetscInt step = 0, rod_count = 0, nodes = 0, markers = 0, marker_seedings = 0;
+  std::array<PetscInt, 3> grid_n{};
+  // The data, on every rank.
+  std::vector<PetscScalar> state, tip_phase, marker_positions, marker_seed_time;
+  Vec fluid_velocity = nullptr; // written, or read into, when not null (not owned)
+};
+
+PetscErrorCode CheckpointWrite(MPI_Comm comm, const std::string &path, const Checkpoint &c);
+// The header of the checkpoint at path (an error names an unreadable file or one that is not
+// a checkpoint).
+PetscErrorCode CheckpointReadHeader(MPI_Comm comm, const std::string &path, Checkpoint &c);
+// The data of the checkpoint at path, the sizes given by c's state and header: state.size()
+// values of /rods, tip_phase.size() of /tip_phase, and the markers of the header.
+PetscErrorCode CheckpointReadData(MPI_Comm comm, const std::string &path, Checkpoint &c);
+
+} // namespace flagella

@@ -1,0 +1,281 @@
+// The implicit-explicit split of the rods' right-hand side (implicit_split.hpp).
+#include "run/implicit_split.hpp"
+
+#include <algorithm>
+
+namespace flagella {
+
+namespace {
+
+const char *const ContactMobilityTypes[] = {"slip", "near_field", "ContactMobility",
+                                            "CONTACT_MOBILITY_", nullptr};
+
+} // namespace
+
+PetscErrorCode SplitParamsFromOptions(MPI_Comm comm, SplitParams &params) {
+  PetscEnum contact = (PetscEnum)params.contact_mobility;
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, nullptr, "Implicit part of split time steps (implicit TS types)",
+                    "ImplicitSplit");
+  PetscCall(PetscOptionsReal("-ib_local_mobility_scale",
+                             "Factor on the measured local mobility of the implicitly integrated "
+                             "part (implicit TS types); larger is more stable, less accurate",
+                             "ImplicitSplit", params.local_mobility_scale,
+                             &params.local_mobility_scale, nullptr));
+  PetscCall(PetscOptionsEnum(
+      "-ib_contact_mobility",
+      "What the implicit part of a split step moves the repulsion between rods by: slip (the "
+      "slip law alone) or near_field (also the fluid's near-field mobility within the kernel)",
+      "ImplicitSplit", ContactMobilityTypes, contact, &contact, nullptr));
+  PetscOptionsEnd();
+  params.contact_mobility = (ContactMobility)contact;
+  PetscCheck(params.local_mobility_scale > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-ib_local_mobility_scale must be positive, got %g",
+             (double)params.local_mobility_scale);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ImplicitSplit::Setup(MPI_Comm comm, TS ts, const RodSet &rods, IBCoupling *coupling,
+                                    const SplitParams &params, const LocalDrag &drag, Vec Y) {
+  PetscFunctionBeginUser;
+  rods_ = &rods;
+  coupling_ = coupling;
+  params_ = params;
+  drag_ = drag;
+  if (coupling_) PetscCall(MeasureMobilities(comm, ts));
+  drag_problem_.rods = rods_;
+  drag_problem_.drag = &drag_;
+  drag_problem_.function = OwnRate;
+  drag_problem_.context = this;
+  PetscCall(LocalDragCreateJacobian(PETSC_COMM_SELF, drag_problem_));
+  // The system matrix: the within-rod pattern of L's Jacobian plus the blocks of loads between
+  // rods, which come and go with the contacts. Its pattern is made anew at every IJacobian
+  // (MatResetPreallocation), so that it, and LU's round-off, depend on the state alone: a
+  // restart continues bit for bit. Room for 48 nodes in a position row.
+  const PetscInt n = kRodNodeDof * rods.NumNodes();
+  std::vector<PetscInt> nnz(n);
+  for (PetscInt i = 0; i < n; ++i) nnz[i] = 3 * kRodNodeDof + (i % kRodNodeDof < 3 ? 3 * 48 : 0);
+  PetscCall(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 0, nnz.data(), &jacobian_));
+  PetscCall(MatSetOption(jacobian_, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
+  PetscCall(VecDuplicate(Y, &local_rate_));
+  PetscCall(TSSetIFunction(ts, nullptr, IFunction, this));
+  PetscCall(TSSetIJacobian(ts, jacobian_, jacobian_, IJacobian, this));
+  PetscFunctionReturn(0);
+}
+
+// L of the coupling: the slip drags, and the local mobility of the fluid (IBCoupling::
+// LocalMobility), which holds the stiff modes (stretch, shear and bending at the node scale,
+// which move a node against its own drag); the hydrodynamic interaction beyond the node scale
+// is in G - L. With two or more rods, the near field of the loads between them.
+PetscErrorCode ImplicitSplit::MeasureMobilities(MPI_Comm comm, TS ts) {
+  TSType type;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetType(ts, &type));
+  const CouplingParams &coupling = coupling_->Params();
+  drag_.zeta_t = coupling.alpha;
+  drag_.zeta_r = coupling.beta;
+  drag_.axial_rotation = true;
+  PetscReal ds = PETSC_MAX_REAL;
+  for (const RodParams &rod : rods_->rods) ds = std::min(ds, rod.ds);
+  PetscCall(coupling_->LocalMobility(ds, &drag_.mobility_t, &drag_.mobility_r));
+  drag_.mobility_t *= params_.local_mobility_scale;
+  drag_.mobility_r *= params_.local_mobility_scale;
+  PetscCall(PetscPrintf(comm,
+                        "flagella: -ts_type %s integrates the local coupling implicitly: "
+                        "mobility m_t = %.4g um/(g s), m_r = %.4g 1/(g um s)\n",
+                        type, (double)drag_.mobility_t, (double)drag_.mobility_r));
+  if (rods_->rods.size() >= 2 && params_.contact_mobility == CONTACT_MOBILITY_NEAR_FIELD) {
+    PetscReal fit_error;
+    PetscCall(coupling_->MeasureNearField(&near_field_, &fit_error));
+    const Eigen::Vector3d D(coupling_->ContactRange(), 0, 0);
+    const Eigen::Matrix3d M0 = near_field_.Fitted(Eigen::Vector3d::Zero()),
+                          MD = near_field_.Fitted(D);
+    PetscCall(PetscPrintf(comm,
+                          "flagella: the repulsion moves the nodes within %.4g um also by the "
+                          "fluid's near field: M(0) = %.4g um/(g s), M(D) = %.4g along, %.4g "
+                          "across (fitted within %.2g of M(0))\n",
+                          near_field_.radius, M0(0, 0), MD(0, 0), MD(1, 1), (double)fit_error));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ImplicitSplit::ExplicitRate(TS ts, PetscReal t, Vec Y, Vec Ydot) {
+  PetscFunctionBeginUser;
+  if (!coupling_) {
+    PetscCall(VecZeroEntries(Ydot)); // G is all implicit
+    PetscFunctionReturn(0);
+  }
+  PetscReal dt;
+  PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(coupling_->RHS(t, dt, Y, Ydot));
+  PetscCall(Rate(t, Y, local_rate_));
+  PetscCall(VecAXPY(Ydot, -1, local_rate_));
+  PetscFunctionReturn(0);
+}
+
+// The loads of every law of the coupling through the local mobility, those between rods
+// (repulsion) through the slip alone; with no fluid, the drag model. The motor nodes are taken
+// from Y, not from their motors at t, so that L depends on t only through the motor rate (the
+// Rosenbrock types assume that the implicit part depends on t weakly; they lose an order
+// otherwise).
+PetscErrorCode ImplicitSplit::LocalRate(PetscReal t, Vec Y, Vec L, bool between) {
+  PetscFunctionBeginUser;
+  if (!coupling_) {
+    PetscCall(LocalDragRHS(*rods_, drag_, t, Y, L));
+  } else {
+    PetscCall(RodStateGetNodes(*rods_, Y, local_nodes_));
+    coupling_->LawLoads(t, local_nodes_, local_loads_, between_loads_);
+    PetscCall(LocalDragRates(*rods_, drag_, t, local_nodes_, local_loads_, L,
+                             between ? &between_loads_ : nullptr));
+  }
+  PetscFunctionReturn(0);
+}
+
+// What the coloring differentiates, within each rod (IJacobian adds the loads between rods).
+PetscErrorCode ImplicitSplit::OwnRate(void *ctx, PetscReal t, Vec Y, Vec L) {
+  return static_cast<ImplicitSplit *>(ctx)->LocalRate(t, Y, L, false);
+}
+
+// LocalRate with the near-field mobility of the loads between rods added (near_field.hpp,
+// -ib_contact_mobility near_field): they move every node within the kernel's reach as the fluid
+// near them does. IJacobian adds its Jacobian.
+PetscErrorCode ImplicitSplit::Rate(PetscReal t, Vec Y, Vec L) {
+  PetscFunctionBeginUser;
+  PetscCall(LocalRate(t, Y, L, true));
+  if (near_field_.radius == 0) PetscFunctionReturn(0);
+  // LocalRate left the nodes and the loads between rods of Y in local_nodes_, between_loads_.
+  FlattenContact();
+  std::vector<Eigen::Vector3d> &V = contact_V_;
+  V.assign(contact_X_.size(), Eigen::Vector3d::Zero());
+  std::vector<int> sources;
+  for (int k = 0; k < (int)V.size(); ++k)
+    if (contact_f_[k].squaredNorm() > 0) sources.push_back(k);
+  AddNearFieldVelocities(near_field_, contact_X_, sources, contact_f_, V);
+  PetscScalar *l;
+  PetscCall(VecGetArray(L, &l));
+  for (size_t k = 0; k < V.size(); ++k)
+    if (!IsMotorNode((PetscInt)k))
+      for (int c = 0; c < 3; ++c) l[kRodNodeDof * k + c] += V[k][c];
+  PetscCall(VecRestoreArray(L, &l));
+  PetscFunctionReturn(0);
+}
+
+// contact_X_, contact_f_: the nodes of local_nodes_ and the forces of between_loads_, over all
+// rods in order; the motor nodes' forces are zero unless they are spread (-ib_motor_reaction).
+void ImplicitSplit::FlattenContact() {
+  contact_X_.clear(), contact_f_.clear();
+  const bool spread_motor = coupling_->Params().motor_reaction == MOTOR_REACTION_SPREAD;
+  for (size_t r = 0; r < local_nodes_.size(); ++r)
+    for (size_t k = 0; k < local_nodes_[r].size(); ++k) {
+      contact_X_.push_back(local_nodes_[r].X[k]);
+      contact_f_.push_back(k > 0 || spread_motor ? between_loads_[r].f[k]
+                                                 : Eigen::Vector3d::Zero().eval());
+    }
+}
+
+bool ImplicitSplit::IsMotorNode(PetscInt k) const {
+  return std::binary_search(rods_->offset.begin(), rods_->offset.end() - 1, k);
+}
+
+// F(t, Y, Ydot) = Ydot - L(t, Y).
+PetscErrorCode ImplicitSplit::IFunction(TS, PetscReal t, Vec Y, Vec Ydot, Vec F, void *ctx) {
+  PetscFunctionBeginUser;
+  PetscCall(static_cast<ImplicitSplit *>(ctx)->Rate(t, Y, F));
+  PetscCall(VecAYPX(F, -1, Ydot));
+  PetscFunctionReturn(0);
+}
+
+// dF/dY + shift dF/dYdot = shift I - dL/dY.
+PetscErrorCode ImplicitSplit::IJacobian(TS ts, PetscReal t, Vec Y, Vec, PetscReal shift, Mat A,
+                                        Mat B, void *ctx) {
+  auto *split = static_cast<ImplicitSplit *>(ctx);
+  PetscFunctionBeginUser;
+  Mat J = split->drag_problem_.J;
+  PetscCall(LocalDragComputeJacobian(split->drag_problem_, t, Y, J));
+  // B = shift I - J, on an empty pattern.
+  PetscCall(MatResetPreallocation(B));
+  PetscInt n;
+  PetscCall(MatGetSize(J, &n, nullptr));
+  std::vector<PetscScalar> &row = split->jacobian_row_;
+  for (PetscInt i = 0; i < n; ++i) {
+    PetscInt ncols;
+    const PetscInt *cols;
+    const PetscScalar *vals;
+    PetscCall(MatGetRow(J, i, &ncols, &cols, &vals));
+    row.resize(ncols);
+    for (PetscInt j = 0; j < ncols; ++j) row[j] = (cols[j] == i ? shift : 0) - vals[j];
+    PetscCall(MatSetValues(B, 1, &i, ncols, cols, row.data(), ADD_VALUES));
+    PetscCall(MatRestoreRow(J, i, &ncols, &cols, &vals));
+  }
+  if (split->coupling_) PetscCall(split->AddCrossRodJacobian(ts, t, Y, B));
+  PetscCall(MatAssemblyBegin(B, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(B, MAT_FINAL_ASSEMBLY));
+  if (A != B) {
+    PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
+  }
+  PetscFunctionReturn(0);
+}
+
+// B -= d L_X/d X of the loads between rods: the slip mobility of the row's node (loads between
+// rods move by the slip alone) times d f_k/d X_l, and times the self block
+// d f_k/d X_k = -d f_k/d X_l of each pair (RepulsionJacobian); then their near field.
+PetscErrorCode ImplicitSplit::AddCrossRodJacobian(TS ts, PetscReal t, Vec Y, Mat B) {
+  const RodSet &rods = *rods_;
+  PetscFunctionBeginUser;
+  PetscCall(RodStateGetNodes(rods, Y, local_nodes_));
+  // The velocities of the last right-hand side (in a Rosenbrock step, the one at Y) predict
+  // which pairs the step closes.
+  PetscReal dt;
+  PetscCall(TSGetTimeStep(ts, &dt));
+  std::vector<Eigen::Vector3d> &V = node_velocity_;
+  V.clear();
+  for (const RodVelocities &v : coupling_->Velocities()) V.insert(V.end(), v.V.begin(), v.V.end());
+  coupling_->CrossRodJacobian(t, dt, local_nodes_,
+                              (PetscInt)V.size() == rods.NumNodes() ? &V : nullptr, cross_blocks_);
+  for (const CrossRodBlock &b : cross_blocks_) {
+    size_t r = 0;
+    while (r + 1 < rods.rods.size() && rods.offset[r + 1] <= b.k) ++r;
+    if (b.k == rods.offset[r]) continue; // a motor node does not move
+    const PetscReal mobility = 1 / (drag_.zeta_t * rods.rods[r].ds);
+    const Eigen::Matrix<PetscScalar, 3, 3, Eigen::RowMajor> value = -mobility * b.dfdx,
+                                                            self = -value;
+    PetscInt rows[3], cols[3];
+    for (int c = 0; c < 3; ++c) rows[c] = kRodNodeDof * b.k + c, cols[c] = kRodNodeDof * b.l + c;
+    PetscCall(MatSetValues(B, 3, rows, 3, cols, value.data(), ADD_VALUES));
+    PetscCall(MatSetValues(B, 3, rows, 3, rows, self.data(), ADD_VALUES));
+  }
+  if (near_field_.radius > 0) PetscCall(AddNearFieldJacobian(t, B));
+  PetscFunctionReturn(0);
+}
+
+// B -= d V/d X of the near-field velocity of Rate at the nodes in local_nodes_, from the
+// repulsion's blocks in cross_blocks_; the motor nodes do not move.
+PetscErrorCode ImplicitSplit::AddNearFieldJacobian(PetscReal t, Mat B) {
+  PetscFunctionBeginUser;
+  coupling_->LawLoads(t, local_nodes_, local_loads_, between_loads_);
+  FlattenContact();
+  const bool spread_motor = coupling_->Params().motor_reaction == MOTOR_REACTION_SPREAD;
+  near_sources_.clear();
+  for (const CrossRodBlock &b : cross_blocks_)
+    if (spread_motor || !IsMotorNode(b.k)) near_sources_.push_back(b);
+  NearFieldJacobian(near_field_, contact_X_, contact_f_, near_sources_, near_blocks_);
+  for (const CrossRodBlock &b : near_blocks_) {
+    if (IsMotorNode(b.k)) continue;
+    const Eigen::Matrix<PetscScalar, 3, 3, Eigen::RowMajor> value = -b.dfdx;
+    PetscInt rows[3], cols[3];
+    for (int c = 0; c < 3; ++c) rows[c] = kRodNodeDof * b.k + c, cols[c] = kRodNodeDof * b.l + c;
+    PetscCall(MatSetValues(B, 3, rows, 3, cols, value.data(), ADD_VALUES));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ImplicitSplit::Destroy() {
+  PetscFunctionBeginUser;
+  PetscCall(LocalDragProblemDestroy(drag_problem_));
+  PetscCall(VecDestroy(&local_rate_));
+  PetscCall(MatDestroy(&jacobian_));
+  PetscFunctionReturn(0);
+}
+
+} // namespace flagella

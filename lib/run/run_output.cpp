@@ -1,0 +1,256 @@
+// The files of a run (run_output.hpp).
+#include "run/run_output.hpp"
+
+#include "io/fluid_output.hpp"
+#include "rod/diagnostics.hpp"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+namespace flagella {
+
+namespace {
+
+// mkdir -p
+bool MakeDirectories(const std::string &path) {
+  std::string partial;
+  std::stringstream in(path);
+  std::string part;
+  if (!path.empty() && path[0] == '/') partial = "/";
+  while (std::getline(in, part, '/')) {
+    if (part.empty()) continue;
+    partial += part + "/";
+    if (mkdir(partial.c_str(), 0755) != 0 && errno != EEXIST) return false;
+  }
+  return true;
+}
+
+// Keeps the header and the rows of a CSV file whose first column (the step) is <= step.
+bool TruncateCsv(const std::string &path, PetscInt step) {
+  std::ifstream in(path);
+  if (!in) return true; // nothing written yet
+  std::ostringstream kept;
+  std::string line;
+  bool header = true;
+  while (std::getline(in, line)) {
+    if (header || std::atoll(line.c_str()) <= step) kept << line << '\n';
+    header = false;
+  }
+  in.close();
+  const std::string tmp = path + ".tmp";
+  std::ofstream out(tmp);
+  out << kept.str();
+  out.close();
+  return out && std::rename(tmp.c_str(), path.c_str()) == 0;
+}
+
+// A JSON string literal.
+std::string JsonString(const std::string &s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c == '\n' ? ' ' : c;
+  }
+  return out + "\"";
+}
+
+} // namespace
+
+PetscErrorCode RunOutput::Open(MPI_Comm comm, const std::string &dir, const RodSet &rods,
+                               bool restart, PetscInt step, PetscReal t) {
+  PetscFunctionBeginUser;
+  comm_ = comm;
+  dir_ = dir;
+  rods_ = &rods;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank_));
+  int made = rank_ == 0 ? (MakeDirectories(dir) ? 0 : errno) : 0;
+  PetscCallMPI(MPI_Bcast(&made, 1, MPI_INT, 0, comm));
+  PetscCheck(made == 0, comm, PETSC_ERR_FILE_OPEN,
+             "-output_dir %s: cannot create the directory (%s)", dir.c_str(), std::strerror(made));
+  PetscViewer viewer;
+  PetscCall(PetscViewerASCIIOpen(comm, (dir + "/options.txt").c_str(), &viewer));
+  PetscCall(PetscOptionsView(nullptr, viewer));
+  PetscCall(PetscViewerDestroy(&viewer));
+  PetscCall(WriteStatus("running", "", step, t, false));
+  // The rods as resolved (ds rounded so that the length is exact, handedness as a sign).
+  PetscCall(RodSetView(rods, PETSC_VIEWER_STDOUT_(comm)));
+  rods_series_ = TimeSeriesIndex(dir + "/rods.pvd");
+  markers_series_ = TimeSeriesIndex(dir + "/markers.pvd");
+  fluid_series_ = TimeSeriesIndex(dir + "/fluid.pvd");
+  if (restart) PetscCall(Restore(step, t));
+  if (rank_ == 0) {
+    const char *mode = restart ? "a" : "w";
+    PetscCall(PetscFOpen(PETSC_COMM_SELF, (dir + "/rods.csv").c_str(), mode, &rods_csv_));
+    if (!restart)
+      PetscCall(PetscFPrintf(PETSC_COMM_SELF, rods_csv_,
+                             "step,time,rod,max_stretch,max_shear,energy,motor_torque,motor_power,"
+                             "helix_radius,helix_pitch,wave_speed\n"));
+    if (rods.rods.size() >= 2) {
+      PetscCall(PetscFOpen(PETSC_COMM_SELF, (dir + "/pairs.csv").c_str(), mode, &pairs_csv_));
+      if (!restart)
+        PetscCall(
+            PetscFPrintf(PETSC_COMM_SELF, pairs_csv_,
+                         "step,time,rod_a,rod_b,distal_separation,linking_number,tip_phase\n"));
+    }
+  }
+  PetscFunctionReturn(0);
+}
+
+// The series and the CSV files as they were at (step, t).
+PetscErrorCode RunOutput::Restore(PetscInt step, PetscReal t) {
+  PetscFunctionBeginUser;
+  if (rank_ == 0) {
+    bool ok = true;
+    for (TimeSeriesIndex *series : {&rods_series_, &markers_series_, &fluid_series_}) {
+      series->Read();
+      series->Truncate(t);
+      ok = ok && series->Write();
+    }
+    PetscCheck(ok && TruncateCsv(dir_ + "/rods.csv", step) &&
+                   TruncateCsv(dir_ + "/pairs.csv", step),
+               PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+               "-restart: cannot update the output index of %s", dir_.c_str());
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode RunOutput::WriteStatus(const char *status, const std::string &reason, PetscInt step,
+                                      PetscReal t, bool checkpoint) {
+  PetscFunctionBeginUser;
+  if (rank_ != 0) PetscFunctionReturn(0);
+  std::ostringstream json;
+  json.precision(17);
+  json << "{\"status\": " << JsonString(status) << ", \"reason\": " << JsonString(reason)
+       << ", \"step\": " << step << ", \"time\": " << (double)t << ", \"checkpoint\": "
+       << (checkpoint ? JsonString("checkpoint_" + std::to_string(step) + ".h5") : "null") << "}\n";
+  // Written whole and renamed, so a reader never sees half of it.
+  const std::string path = dir_ + "/status.json", tmp = path + ".tmp";
+  std::ofstream out(tmp);
+  out << json.str();
+  out.close();
+  PetscCheck(out && std::rename(tmp.c_str(), path.c_str()) == 0, PETSC_COMM_SELF,
+             PETSC_ERR_FILE_WRITE, "cannot write %s", path.c_str());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode RunOutput::WriteRods(PetscInt step, PetscReal t, const std::vector<RodNodes> &nodes,
+                                    const std::vector<RodLoads> &loads,
+                                    const std::vector<RodVelocities> &velocities) {
+  PetscFunctionBeginUser;
+  if (rank_ != 0) PetscFunctionReturn(0);
+  RodPolyData data;
+  std::vector<Eigen::Vector3d> D[3], f, n, V;
+  std::vector<double> strain;
+  for (size_t r = 0; r < nodes.size(); ++r) {
+    const RodParams &rod = rods_->rods[r];
+    const size_t M = nodes[r].size();
+    for (size_t k = 0; k < M; ++k) {
+      data.X.push_back(nodes[r].X[k]);
+      data.rod.push_back((int)r);
+      const Eigen::Matrix3d triad = TriadFromQuaternion(nodes[r].q[k]);
+      for (int i = 0; i < 3; ++i) D[i].push_back(triad.col(i));
+      f.push_back(loads[r].f[k]);
+      n.push_back(loads[r].n[k]);
+      V.push_back(velocities[r].V[k]);
+      // Segment k, k+1 (the last node repeats the last segment).
+      const size_t j = std::min(k, M - 2);
+      const HalfPoint hp = ComputeHalfPoint(rod.material, rod.ds, nodes[r].X[j], nodes[r].X[j + 1],
+                                            nodes[r].q[j], nodes[r].q[j + 1]);
+      strain.push_back(hp.strain.cwiseAbs().maxCoeff());
+    }
+  }
+  data.vectors = {{"D1", D[0]}, {"D2", D[1]},  {"D3", D[2]},
+                  {"force", f}, {"torque", n}, {"velocity", V}};
+  data.scalars = {{"strain", strain}};
+  const std::string name = "rods_" + std::to_string(step) + ".vtp";
+  PetscCheck(WriteRodPolyData(dir_ + "/" + name, data), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+             "cannot write %s/%s", dir_.c_str(), name.c_str());
+  rods_series_.Add(t, name);
+  PetscCheck(rods_series_.Write(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+             "cannot write %s/rods.pvd", dir_.c_str());
+  PetscCall(WriteDiagnostics(step, t, nodes, loads, velocities));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode RunOutput::WriteMarkers(PetscInt step, PetscReal t,
+                                       const std::vector<Eigen::Vector3d> &X,
+                                       const std::vector<double> &seed_time) {
+  PetscFunctionBeginUser;
+  if (rank_ != 0) PetscFunctionReturn(0);
+  const std::string name = "markers_" + std::to_string(step) + ".vtp";
+  PetscCheck(WriteMarkerPolyData(dir_ + "/" + name, X, seed_time) &&
+                 (markers_series_.Add(t, name), markers_series_.Write()),
+             PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot write %s/%s", dir_.c_str(),
+             name.c_str());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode RunOutput::WriteFluid(PetscInt step, PetscReal t, const Grid &grid, Vec u, Vec p) {
+  std::string name;
+  PetscFunctionBeginUser;
+  PetscCall(WriteFluidFields(grid, u, p, dir_, "fluid_" + std::to_string(step), &name));
+  if (rank_ == 0) {
+    fluid_series_.Add(t, name);
+    PetscCheck(fluid_series_.Write(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+               "cannot write %s/fluid.pvd", dir_.c_str());
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode RunOutput::WriteDiagnostics(PetscInt step, PetscReal t,
+                                           const std::vector<RodNodes> &nodes,
+                                           const std::vector<RodLoads> &loads,
+                                           const std::vector<RodVelocities> &velocities) {
+  PetscFunctionBeginUser;
+  for (size_t r = 0; r < nodes.size(); ++r) {
+    const RodParams &rod = rods_->rods[r];
+    const size_t M = nodes[r].size();
+    const RodMaxStrain s = MaxStrains(rod.material, rod.ds, nodes[r]);
+    const Eigen::Vector3d axis = TriadFromQuaternion(rod.motor->Orientation(t)).col(2);
+    // The motor holds node 0 and takes its load: it applies -n_0 to the rod.
+    const double torque = -loads[r].n[0].dot(axis);
+    const double power = torque * rod.motor->AngularVelocity(t).dot(axis) + 0.0; // no -0
+    const HelicalWave w = MeasureHelicalWave(nodes[r].X, velocities[r].V, M / 2, M - 1);
+    PetscCall(PetscFPrintf(PETSC_COMM_SELF, rods_csv_,
+                           "%" PetscInt_FMT ",%.9e,%zu,%.6e,%.6e,%.9e,%.9e,%.9e,%.6e,%.6e,%.6e\n",
+                           step, (double)t, r, s.stretch, std::max(s.shear1, s.shear2),
+                           ElasticEnergy(rod.material, rod.ds, nodes[r]), torque, power, w.radius,
+                           w.pitch, w.speed));
+  }
+  size_t pair = 0;
+  for (size_t a = 0; a < nodes.size(); ++a)
+    for (size_t b = a + 1; b < nodes.size(); ++b, ++pair) {
+      const auto axis = [&](size_t r) {
+        return TriadFromQuaternion(rods_->rods[r].motor->Orientation(t)).col(2).eval();
+      };
+      const double phase = Azimuth(nodes[a].X.back(), nodes[a].X[0], axis(a)) -
+                           Azimuth(nodes[b].X.back(), nodes[b].X[0], axis(b));
+      if (pair >= tip_phase_.size()) tip_phase_.push_back(phase);
+      // Unwrap: continue from the previous output by the nearest multiple of 2 pi.
+      const double two_pi = 2 * std::acos(-1.0);
+      tip_phase_[pair] = phase + two_pi * std::round((tip_phase_[pair] - phase) / two_pi);
+      PetscCall(PetscFPrintf(PETSC_COMM_SELF, pairs_csv_,
+                             "%" PetscInt_FMT ",%.9e,%zu,%zu,%.6e,%.6e,%.6e\n", step, (double)t, a,
+                             b, DistalSeparation(nodes[a].X, nodes[b].X),
+                             LinkingNumber(nodes[a].X, nodes[b].X), tip_phase_[pair]));
+    }
+  std::fflush(rods_csv_);
+  if (pairs_csv_) std::fflush(pairs_csv_);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode RunOutput::Close() {
+  PetscFunctionBeginUser;
+  if (rods_csv_) PetscCall(PetscFClose(PETSC_COMM_SELF, rods_csv_));
+  if (pairs_csv_) PetscCall(PetscFClose(PETSC_COMM_SELF, pairs_csv_));
+  rods_csv_ = pairs_csv_ = nullptr;
+  PetscFunctionReturn(0);
+}
+
+} // namespace flagella
