@@ -1,6 +1,7 @@
 #!/bin/bash
 # Runs a short two-rod simulation and the three post-processing scripts on its output, then
-# dt_study.py and plot_speed_accuracy.py on two tiny runs, and checks that each wrote its output.
+# dt_study.py and plot_speed_accuracy.py on two tiny runs, and archive_shapes.py, and checks that
+# each wrote its output.
 #   bash tests/postprocess_test.sh FLAGELLA_BINARY OUTPUT_DIR
 set -euo pipefail
 flagella=$1
@@ -23,3 +24,17 @@ done
 grep -q '2m@2e-5 | 100 |' "$out/study.md" || { echo "postprocess_test: dt_study.py table wrong" >&2; exit 1; }
 /usr/bin/python3 postprocess/plot_speed_accuracy.py "$out/study.csv" -o "$out/speed_accuracy.png"
 [ -s "$out/speed_accuracy.png" ] || { echo "postprocess_test: speed_accuracy.png missing" >&2; exit 1; }
+# The compact archive of shapes: every 1 ms of the pair run, equal to its .vtp files.
+/usr/bin/python3 postprocess/archive_shapes.py "$out" "$out/shapes.h5" --every 1e-3 > /dev/null
+/usr/bin/python3 - "$out" <<'PY'
+import sys, h5py, numpy as np, vtk
+from vtk.util.numpy_support import vtk_to_numpy
+out = sys.argv[1]
+with h5py.File(f"{out}/shapes.h5") as f:
+    assert np.allclose(f["time"][:], [0, 1e-3, 2e-3], rtol=0, atol=1e-9), f["time"][:]
+    reader = vtk.vtkXMLPolyDataReader()
+    reader.SetFileName(f"{out}/rods_0.vtp")
+    reader.Update()
+    X = vtk_to_numpy(reader.GetOutput().GetPoints().GetData())
+    assert np.max(np.abs(f["X"][0] - X)) < 1e-5, "archive_shapes: X differs from rods_0.vtp"
+PY
