@@ -55,9 +55,11 @@ check "-grid_n 8 is too small for -ib_kernel_width 3" -grid_n 8 -ib_kernel_width
 check "rod 0 does not fit in the box" -rod0_motor_position 5,5,6
 check "a rod needs at least 3 nodes" -rod_ds 10
 check "Unknown option bogus for -fluid_model" -fluid_model bogus
-check "Unable to open options file" -options_file options/no_such_scene.opts
+check "-options_file options/no_such_scene.opts (given in the command line) cannot be opened; relative paths are relative to the directory flagella runs in" -options_file options/no_such_scene.opts
+printf -- '-options_file options/no_such_part.opts\n' > "$work/includes.opts"
+check "-options_file options/no_such_part.opts (given in $work/includes.opts) cannot be opened" -options_file "$work/includes.opts"
 check "-restart /no/such/file.h5: cannot read the file" -restart /no/such/file.h5
-check "garbage.h5" -restart "$work/garbage.h5"
+check "garbage.h5: not an HDF5 file" -restart "$work/garbage.h5"
 check "cells in direction 0, -grid_n gives 64" -grid_n 64 -rod_ds 0.15625 -restart "$checkpoint"
 check "rods with" -rods 2 -rod1_motor_position 6,5,2 -restart "$checkpoint"
 check "options given but never used" -rod_lenght 2
@@ -65,6 +67,90 @@ check "-output_interval must be positive" -output_interval 0
 check "-rods must be at least 1, got 0" -rods 0
 check "-fft_threads: need at least 1 thread, got 0" -fft_threads 0
 check "-fft_wisdom: $work/garbage.h5 is not an FFTW wisdom file" -fft_wisdom "$work/garbage.h5"
+
+# An option without a value: followed by another option (check adds -output_dir), the last word
+# of an options file, the last word of the command line; ours and PETSc's, numeric, list, enum.
+for option in -ts_dt -ts_max_time -ts_rtol -ksp_rtol -pressure_ksp_max_it -ts_type -pc_type \
+  -grid_n -rod0_motor_frequency -rod_motor_position -fluid_model -max_strain -restart; do
+  check "$option is given without a value" $option
+done
+check "-rod0_motor_frequency is given without a value" -rod0_motor_frequency -grid_n 32
+printf -- '-ts_dt\n' > "$work/no_value.opts"
+check "-ts_dt is given without a value" -options_file "$work/no_value.opts"
+cases=$((cases + 1))
+if "$flagella" $base -output_dir "$work/out_last" -grid_n >"$work/log_last" 2>&1 ||
+  ! grep -qF -- "-grid_n is given without a value" "$work/log_last" || [ -e "$work/out_last" ]; then
+  echo "FAIL: -grid_n as the last word of the command line"
+  failures=$((failures + 1))
+else
+  echo "ok: ... -grid_n (last) -> -grid_n is given without a value"
+fi
+
+# A motor that turns more than 1/8 turn a step: fixed steps at set-up, adaptive ones as they grow.
+check "turns 2000 turns in a step of 2e-06 s, more than the limit of 1/8 turn per step" \
+  -rod0_motor_frequency 1e9
+# Rods that start overlapping, or without their own positions.
+check "rods 0 and 1 start at the same motor position (5., 5., 2.) um" -rods 2 -rod_motor_position 5,5,2
+check "rods 0 and 1 overlap at the start: node 0 of rod 0 and node 0 of rod 1 are 0.02 um apart" \
+  -rods 2 -rod1_motor_position 5.02,5,2
+check "rod 1 of -rods 1000 has no -rod1_motor_position" -rods 1000
+check "-max_strain must be in (0, 1]" -max_strain 1e300
+# A restart that changes the box, the material or the fluid model, or that ends before it starts.
+check "the checkpoint's box is 10. um long in direction 0, -domain_length gives 12. um" \
+  -domain_length 12 -restart "$checkpoint"
+check "rod 0's -rod0_a1 (or -rod_a1) is 0.0035 in the checkpoint, the options give 0.004" \
+  -rod_a1 4e-3 -restart "$checkpoint"
+check "rod 0's -rod0_tau (or -rod_tau, signed by -rod_handedness) is -2.1475 in the checkpoint" \
+  -rod0_handedness right -restart "$checkpoint"
+check "rod 0's -rod0_kappa1 (or -rod_kappa1) is 1.3057" -rod_kappa1 1.2 -restart "$checkpoint"
+check "the checkpoint's -fluid_model is stokes, the options give navier_stokes" \
+  -fluid_model navier_stokes -restart "$checkpoint"
+check "the checkpoint is at t = 4e-06 s, and -ts_max_time 4e-06 s is not later" \
+  -ts_max_time 4e-6 -restart "$checkpoint"
+
+# Runs that stop themselves (exit 2, a message, a checkpoint of the last good state).
+stops() { # expected-fragment arguments...
+  local fragment=$1
+  shift
+  cases=$((cases + 1))
+  local out="$work/out_$cases"
+  "$flagella" $base "$@" -output_dir "$out" >"$work/log_$cases" 2>&1
+  local rc=$?
+  if [ $rc -ne 2 ] || ! grep -qF -- "$fragment" "$work/log_$cases" ||
+    ! ls "$out"/checkpoint_*.h5 >/dev/null 2>&1; then
+    echo "FAIL: exit $rc, no '$fragment' or no checkpoint for: $*"
+    failures=$((failures + 1))
+  else
+    echo "ok (stopped): $* -> $fragment"
+  fi
+}
+stops "rod 0's motor at 400 Hz (-rod0_motor_frequency) turns 0.4 turns in a step of 0.001 s" \
+  -rod0_motor_frequency 400 -ts_type rosw -ts_adapt_type basic -ts_dt 1e-4 -ts_rtol 1e3 \
+  -ts_atol 1e3 -ts_max_steps 20
+
+# Valid input that must run (exit 0) without an error: flags without values, ours and PETSc's;
+# and the coarse-grid warning.
+accepts() { # expected-fragment-or-empty arguments...
+  local fragment=$1
+  shift
+  cases=$((cases + 1))
+  local out="$work/out_$cases"
+  "$flagella" $base "$@" -output_dir "$out" >"$work/log_$cases" 2>&1
+  local rc=$?
+  if [ $rc -ne 0 ] || grep -q "flagella: error" "$work/log_$cases" ||
+    { [ -n "$fragment" ] && ! grep -qF -- "$fragment" "$work/log_$cases"; }; then
+    echo "FAIL: exit $rc, an error or no '$fragment' for: $*"
+    grep "flagella: error" "$work/log_$cases" | head -2
+    failures=$((failures + 1))
+  else
+    echo "ok (runs): $* ${fragment:+-> $fragment}"
+  fi
+}
+accepts "" -ts_type rosw -ts_monitor -ts_adapt_monitor -snes_converged_reason \
+  -ksp_converged_reason -log_view -ts_view -output_fluid -allow_unused_options -markers
+accepts "" -ts_type beuler -snes_mf_operator -snes_monitor -ksp_monitor -info -malloc_dump
+accepts "Options for all PETSc programs" -help
+accepts "flagella: warning: rod 0 is coarse: 6 nodes (ds = 1.2 um), fewer than 39; its rest-helix radius 0.207 um is below the grid spacing h = 2.5 um" -grid_n 4
 
 echo "$((cases - failures)) passed, $failures failed"
 [ -n "$checkpoint" ] || { echo "FAIL: no checkpoint to restart from"; exit 1; }

@@ -135,7 +135,8 @@ TEST(SplitJacobian, FixedMultigridCyclesPerSolveStayCloseToTheFftPath) {
 }
 
 TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
-  // Two straight rods 0.03 um apart (repulsion range 0.04 um): every node is in contact. The
+  // Two straight rods 0.03 um apart (repulsion range 0.04 um): every node is in contact (set up
+  // 0.05 um apart, as rods may not start closer than the range, then moved together). The
   // Jacobian of F = Ydot - L(Y) applied to a perturbation of rod 1 only must match centred
   // differences of F also in the rows of rod 0, which see rod 1 through the analytic blocks
   // between rods alone.
@@ -144,7 +145,7 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   PETSC_OK(PetscOptionsClear(nullptr));
   PETSC_OK(PetscOptionsInsertString(
       nullptr, (kScene +
-                " -rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.03,5,2 "
+                " -rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.05,5,2 "
                 "-ts_type rosw -ts_dt 1e-5 -ts_max_time 1e-5 -output_dir " +
                 dir)
                    .c_str()));
@@ -155,6 +156,10 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   ASSERT_EQ(TSSetUp(ts), 0);
   const PetscInt rod1 = kRodNodeDof * sim.Rods().offset[1], n = kRodNodeDof * sim.Rods().NumNodes();
   Vec Y = sim.State(), Ydot, V, Yp, Ym, Fp, Fm, JV;
+  PetscScalar *y;
+  PETSC_OK(VecGetArray(Y, &y));
+  for (PetscInt i = rod1; i < n; i += kRodNodeDof) y[i] -= 0.02;
+  PETSC_OK(VecRestoreArray(Y, &y));
   PETSC_OK(VecDuplicate(Y, &Ydot));
   PETSC_OK(VecDuplicate(Y, &V));
   PETSC_OK(VecDuplicate(Y, &Yp));

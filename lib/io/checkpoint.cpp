@@ -61,20 +61,27 @@ PetscErrorCode ReadRootArray(PetscViewer viewer, MPI_Comm comm, const char *name
   PetscFunctionReturn(0);
 }
 
-// The scalar attributes of /rods, in the order they are written.
+// The scalar attributes of /rods, in the order they are written; the last ones with the value
+// that a checkpoint written before them is read with.
 template <class F> PetscErrorCode ForEachAttribute(Checkpoint &c, F &&f) {
+  static const PetscReal unknown_length = 0;
+  static const PetscInt unknown_model = -1;
   PetscFunctionBeginUser;
-  PetscCall(f("time", PETSC_REAL, &c.time));
-  PetscCall(f("step", PETSC_INT, &c.step));
-  PetscCall(f("dt", PETSC_REAL, &c.dt));
-  PetscCall(f("next_output", PETSC_REAL, &c.next_output));
-  PetscCall(f("next_checkpoint", PETSC_REAL, &c.next_checkpoint));
-  PetscCall(f("rod_count", PETSC_INT, &c.rod_count));
-  PetscCall(f("nodes", PETSC_INT, &c.nodes));
-  PetscCall(f("markers", PETSC_INT, &c.markers));
-  PetscCall(f("marker_seedings", PETSC_INT, &c.marker_seedings));
+  PetscCall(f("time", PETSC_REAL, &c.time, nullptr));
+  PetscCall(f("step", PETSC_INT, &c.step, nullptr));
+  PetscCall(f("dt", PETSC_REAL, &c.dt, nullptr));
+  PetscCall(f("next_output", PETSC_REAL, &c.next_output, nullptr));
+  PetscCall(f("next_checkpoint", PETSC_REAL, &c.next_checkpoint, nullptr));
+  PetscCall(f("rod_count", PETSC_INT, &c.rod_count, nullptr));
+  PetscCall(f("nodes", PETSC_INT, &c.nodes, nullptr));
+  PetscCall(f("markers", PETSC_INT, &c.markers, nullptr));
+  PetscCall(f("marker_seedings", PETSC_INT, &c.marker_seedings, nullptr));
   for (int d = 0; d < 3; ++d)
-    PetscCall(f(("grid_n" + std::to_string(d)).c_str(), PETSC_INT, &c.grid_n[d]));
+    PetscCall(f(("grid_n" + std::to_string(d)).c_str(), PETSC_INT, &c.grid_n[d], nullptr));
+  for (int d = 0; d < 3; ++d)
+    PetscCall(f(("domain_length" + std::to_string(d)).c_str(), PETSC_REAL, &c.domain_length[d],
+                &unknown_length));
+  PetscCall(f("fluid_model", PETSC_INT, &c.fluid_model, &unknown_model));
   PetscFunctionReturn(0);
 }
 
@@ -102,9 +109,12 @@ PetscErrorCode CheckpointWrite(MPI_Comm comm, const std::string &path, const Che
         WriteRootArray(viewer, comm, "marker_seed_time", c.marker_seed_time.data(), c.markers));
   }
   Checkpoint header = c;
-  PetscCall(ForEachAttribute(header, [&](const char *name, PetscDataType type, void *value) {
-    return PetscViewerHDF5WriteAttribute(viewer, "rods", name, type, value);
-  }));
+  PetscCall(ForEachAttribute(
+      header, [&](const char *name, PetscDataType type, void *value, const void *) {
+        return PetscViewerHDF5WriteAttribute(viewer, "rods", name, type, value);
+      }));
+  PetscCall(WriteRootArray(viewer, comm, "rod_parameters", c.rod_parameters.data(),
+                           (PetscInt)c.rod_parameters.size()));
   PetscCall(PetscOptionsGetAll(nullptr, &options));
   PetscCall(PetscViewerHDF5WriteAttribute(viewer, "rods", "options", PETSC_STRING, options));
   PetscCall(PetscFree(options));
@@ -122,19 +132,27 @@ PetscErrorCode CheckpointReadHeader(MPI_Comm comm, const std::string &path, Chec
   PetscFunctionBeginUser;
   {
     std::ifstream probe(path);
-    int readable = (bool)probe;
-    PetscCallMPI(MPI_Bcast(&readable, 1, MPI_INT, 0, comm));
-    PetscCheck(readable, comm, PETSC_ERR_FILE_OPEN, "-restart %s: cannot read the file",
+    int readable[2] = {(bool)probe, (bool)probe && H5Fis_hdf5(path.c_str()) > 0};
+    PetscCallMPI(MPI_Bcast(readable, 2, MPI_INT, 0, comm));
+    PetscCheck(readable[0], comm, PETSC_ERR_FILE_OPEN, "-restart %s: cannot read the file",
                path.c_str());
+    PetscCheck(readable[1], comm, PETSC_ERR_FILE_UNEXPECTED,
+               "-restart %s: not an HDF5 file, so not a flagella checkpoint", path.c_str());
   }
   PetscCall(PetscViewerHDF5Open(comm, path.c_str(), FILE_MODE_READ, &viewer));
   PetscBool has;
   PetscCall(PetscViewerHDF5HasAttribute(viewer, "rods", "step", &has));
   PetscCheck(has, comm, PETSC_ERR_FILE_UNEXPECTED,
              "-restart %s: not a flagella checkpoint (no /rods with a step)", path.c_str());
-  PetscCall(ForEachAttribute(c, [&](const char *name, PetscDataType type, void *value) {
-    return PetscViewerHDF5ReadAttribute(viewer, "rods", name, type, nullptr, value);
-  }));
+  PetscCall(ForEachAttribute(
+      c, [&](const char *name, PetscDataType type, void *value, const void *unknown) {
+        return PetscViewerHDF5ReadAttribute(viewer, "rods", name, type, unknown, value);
+      }));
+  PetscCall(PetscViewerHDF5HasDataset(viewer, "/rod_parameters", &has));
+  c.rod_parameters.assign(has ? Checkpoint::kRodParameters * c.rod_count : 0, 0.0);
+  if (has)
+    PetscCall(ReadRootArray(viewer, comm, "rod_parameters", c.rod_parameters.data(),
+                            (PetscInt)c.rod_parameters.size()));
   PetscCall(PetscViewerDestroy(&viewer));
   PetscFunctionReturn(0);
 }

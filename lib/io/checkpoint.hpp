@@ -5,8 +5,11 @@
 //   /markers           the tracer markers' positions x0,y0,z0,x1,... (when there are markers)
 //   /marker_seed_time  their seeding times
 //   attributes of /rods: time, step, dt, next_output, next_checkpoint, rod_count, nodes,
-//   markers, marker_seedings, grid_n0, grid_n1, grid_n2 (0 without a grid), and options (the
-//   resolved options database as text).
+//   markers, marker_seedings, grid_n0, grid_n1, grid_n2 (0 without a grid), domain_length0..2
+//   (um), fluid_model (the FluidModelType), and options (the resolved options database as text)
+//   /rod_parameters    per rod: length, a1, a2, a3, b1, b2, b3, kappa1, kappa2, tau (signed)
+// Checkpoints written before domain_length, fluid_model and /rod_parameters existed are read
+// with those unknown (domain_length 0, fluid_model -1, rod_parameters empty).
 // A checkpoint is written as <path>.tmp and renamed when complete, so a crash never leaves a
 // truncated checkpoint under its final name.
 #pragma once
@@ -24,8 +27,11 @@ struct Checkpoint {
   PetscReal time = 0, dt = 0, next_output = 0, next_checkpoint = 0;
   PetscInt step = 0, rod_count = 0, nodes = 0, markers = 0, marker_seedings = 0;
   std::array<PetscInt, 3> grid_n{};
+  std::array<PetscReal, 3> domain_length{};
+  PetscInt fluid_model = -1;
+  static constexpr int kRodParameters = 10;
   // The data, on every rank.
-  std::vector<PetscScalar> state, tip_phase, marker_positions, marker_seed_time;
+  std::vector<PetscScalar> state, tip_phase, marker_positions, marker_seed_time, rod_parameters;
   Vec fluid_velocity = nullptr; // written, or read into, when not null (not owned)
 };
 

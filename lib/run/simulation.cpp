@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <sstream>
 
 namespace flagella {
@@ -14,6 +15,7 @@ namespace flagella {
 PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscFunctionBeginUser;
   comm_ = comm;
+  PetscCall(CheckOptionValues());
   PetscCall(ReadOptions());
   PetscCall(SetupRods());
   PetscCall(SetupTimeStepper());
@@ -27,6 +29,63 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscCall(TSGetStepNumber(ts_, &step));
   PetscCall(TSGetTime(ts_, &t));
   PetscCall(output_.Open(comm_, params_.output_dir, rods_, !params_.restart.empty(), step, t));
+  PetscFunctionReturn(0);
+}
+
+// PETSc keeps the default of a numeric, list or enum option given without a value (-ts_dt as
+// the last word of an options file, -grid_n followed by another option), and marks it used.
+// So every option without a value is refused unless it is a flag: one of ours read as a bool,
+// or one of PETSc's flag forms (monitors, viewers, -help, -snes_mf_operator, ...). The words of
+// the database are split as PETSc splits them when it inserts them (PetscOptionsValidKey).
+PetscErrorCode Simulation::CheckOptionValues() {
+  static const char *const our_flags[] = {"allow_unused_options", "fluid_advection", "markers",
+                                          "output_fluid", "h"};
+  static const char *const petsc_flag_forms[] = {"monitor",
+                                                 "view",
+                                                 "converged_reason",
+                                                 "help",
+                                                 "malloc",
+                                                 "info",
+                                                 "log",
+                                                 "options_",
+                                                 "snes_mf",
+                                                 "_test",
+                                                 "on_error",
+                                                 "debugger",
+                                                 "fp_trap",
+                                                 "objects_",
+                                                 "version",
+                                                 "error_if",
+                                                 "nonzero",
+                                                 "signal_handler",
+                                                 "check_",
+                                                 "_draw",
+                                                 "saws",
+                                                 "final_residual",
+                                                 "_use_",
+                                                 "_compute_"};
+  char *all;
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsGetAll(nullptr, &all));
+  std::istringstream in(all);
+  PetscCall(PetscFree(all));
+  std::vector<std::string> words{std::istream_iterator<std::string>(in), {}};
+  auto is_key = [](const std::string &w) {
+    PetscBool valid;
+    return PetscOptionsValidKey(w.c_str(), &valid) == 0 && valid;
+  };
+  for (size_t i = 0; i < words.size(); ++i) {
+    if (!is_key(words[i]) || (i + 1 < words.size() && !is_key(words[i + 1]))) continue;
+    const std::string name = words[i].substr(1);
+    bool flag = false;
+    for (const char *f : our_flags) flag = flag || name == f;
+    for (const char *f : petsc_flag_forms) flag = flag || name.find(f) != std::string::npos;
+    PetscCheck(flag, comm_, PETSC_ERR_ARG_WRONG,
+               "-%s is given without a value (the last word on its line of an options file, or "
+               "followed by another option); give it one (a flag that flagella does not know "
+               "as one takes true)",
+               name.c_str());
+  }
   PetscFunctionReturn(0);
 }
 
@@ -51,7 +110,12 @@ PetscErrorCode Simulation::ReadOptions() {
   PetscCall(PetscOptionsReal(
       "-checkpoint_interval", "Simulated time between HDF5 checkpoints (s); 0 for none",
       "Simulation", params_.checkpoint_interval, &params_.checkpoint_interval, nullptr));
-  PetscCall(PetscOptionsString("-restart", "Continue the run from this checkpoint file",
+  PetscCall(PetscOptionsString("-restart",
+                               "Continue the run from this checkpoint file; the restart may "
+                               "change -ts_dt, the TS type and its tolerances, the output "
+                               "options, -ts_max_time (later than the checkpoint) and "
+                               "-checkpoint_interval, but not the grid, -domain_length, the "
+                               "rods, their material or -fluid_model",
                                "Simulation", restart, restart, sizeof(restart), nullptr));
   PetscCall(PetscOptionsBool("-output_fluid",
                              "Write velocity, vorticity and pressure at the cell centres at output "
@@ -71,8 +135,11 @@ PetscErrorCode Simulation::ReadOptions() {
              "-rods must be at least 1, got %" PetscInt_FMT, params_.rods);
   PetscCheck(params_.output_interval > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-output_interval must be positive (s), got %g", (double)params_.output_interval);
-  PetscCheck(params_.max_strain > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
-             "-max_strain must be positive, got %g", (double)params_.max_strain);
+  // A strain of 1 stretches a segment to twice its length or shears it by 45 degrees: beyond it
+  // the rod is no rod, and the check would let a blow-up run into non-finite loads.
+  PetscCheck(params_.max_strain > 0 && params_.max_strain <= 1, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-max_strain must be in (0, 1] (a strain above 1 is no rod any more), got %g",
+             (double)params_.max_strain);
 
   PetscCall(GridSizeFromOptions(comm, nullptr, grid_n_, box_length_));
   PetscCall(FluidParamsFromOptions(comm, nullptr, fluid_params_));
@@ -81,6 +148,8 @@ PetscErrorCode Simulation::ReadOptions() {
   PetscCall(SplitParamsFromOptions(comm, split_params_));
   PetscCall(LocalDragFromOptions(comm, drag_));
   PetscCall(markers_.Setup(comm, {box_length_[0], box_length_[1], box_length_[2]}));
+  // Read here, before any PETSc object reads its options, so that -help lists ours together.
+  PetscCall(RodSetFromOptions(comm, params_.rods, box_length_[0] / grid_n_[0], rods_));
   const bool fluid = fluid_params_.model != FLUID_MODEL_NONE;
   PetscCheck(!params_.output_fluid || fluid, comm, PETSC_ERR_ARG_INCOMP,
              "-output_fluid needs a fluid; -fluid_model none has none");
@@ -99,7 +168,7 @@ PetscErrorCode Simulation::SetupRods() {
     PetscCall(GridCreate(comm, grid_n_, length, grid_));
     have_grid_ = true;
   }
-  PetscCall(RodSetFromOptions(comm, params_.rods, length[0] / grid_n_[0], rods_));
+  PetscCall(WarnCoarseRods());
   if (have_grid_)
     for (size_t r = 0; r < rods_.rods.size(); ++r) {
       // Rod positions are not wrapped: a rod must start inside the periodic box.
@@ -119,7 +188,106 @@ PetscErrorCode Simulation::SetupRods() {
     }
   PetscCall(RodStateCreate(PETSC_COMM_SELF, rods_, &Y_));
   PetscCall(RodStateSetInitial(rods_, 0, Y_));
+  PetscCall(CheckRodPlacement());
   PetscCall(VecDuplicate(Y_, &Y_prev_));
+  PetscFunctionReturn(0);
+}
+
+// Every rod has its own motor position (or the scene gives one for all rods, -rod_motor_position),
+// and no two rods start closer than the repulsion distance.
+PetscErrorCode Simulation::CheckRodPlacement() {
+  PetscBool common;
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsHasName(nullptr, nullptr, "-rod_motor_position", &common));
+  for (size_t r = 0; r < rods_.rods.size(); ++r) {
+    PetscBool own;
+    const std::string name = "-rod" + std::to_string(r) + "_motor_position";
+    PetscCall(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &own));
+    PetscCheck(own || common, comm_, PETSC_ERR_ARG_WRONG,
+               "rod %zu of -rods %" PetscInt_FMT " has no %s (and the scene gives no "
+               "-rod_motor_position for all rods); give each rod its position",
+               r, params_.rods, name.c_str());
+  }
+  PetscCall(RodStateGetNodes(rods_, Y_, nodes_));
+  const double D = repulsion_params_.distance;
+  for (size_t a = 0; a < nodes_.size(); ++a)
+    for (size_t b = a + 1; b < nodes_.size(); ++b) {
+      const RodParams &p = rods_.rods[a], &q = rods_.rods[b];
+      PetscCheck(p.motor_position != q.motor_position, comm_, PETSC_ERR_ARG_WRONG,
+                 "rods %zu and %zu start at the same motor position (%g, %g, %g) um; give each "
+                 "rod its own -rod<i>_motor_position",
+                 a, b, p.motor_position[0], p.motor_position[1], p.motor_position[2]);
+      for (size_t k = 0; k < nodes_[a].size(); ++k)
+        for (size_t l = 0; l < nodes_[b].size(); ++l) {
+          const double d = (nodes_[a].X[k] - nodes_[b].X[l]).norm();
+          PetscCheck(d >= D, comm_, PETSC_ERR_ARG_WRONG,
+                     "rods %zu and %zu overlap at the start: node %zu of rod %zu and node %zu of "
+                     "rod %zu are %g um apart, closer than -ib_repulsion_distance %g um; move "
+                     "-rod%zu_motor_position or -rod%zu_motor_position",
+                     a, b, k, a, l, b, d, D, a, b);
+        }
+    }
+  PetscFunctionReturn(0);
+}
+
+// Resolution that postprocess/SPEED_ACCURACY.md section 2 finds meaningful: its coarsest rod,
+// ds = 0.156 um on the 6 um rod, has 39 nodes (within 0.9 % of ds = 0.078 um); below 39 nodes
+// nothing was measured. And the helix radius at or above h: 64^3 (h = 0.156 um < 0.19 um) is
+// within 2.3 % in the radius of 128^3, while 32^3 (h = 0.31 um) is 7 % off in the radius and
+// 48 % in the wave speed.
+PetscErrorCode Simulation::WarnCoarseRods() {
+  constexpr PetscInt kMinNodes = 39;
+  PetscFunctionBeginUser;
+  const double h = box_length_[0] / grid_n_[0];
+  for (size_t r = 0; r < rods_.rods.size(); ++r) {
+    const RodParams &p = rods_.rods[r];
+    const RodMaterial &m = p.material;
+    const double kappa = std::hypot(m.kappa1, m.kappa2);
+    const double radius = kappa > 0 ? kappa / (kappa * kappa + m.tau * m.tau) : 0;
+    const bool few = p.M < kMinNodes, thin = have_grid_ && radius > 0 && radius < h;
+    if (!few && !thin) continue;
+    std::ostringstream msg;
+    msg.precision(3);
+    msg << "flagella: warning: rod " << r << " is coarse:";
+    if (few)
+      msg << " " << p.M << " nodes (ds = " << p.ds << " um), fewer than " << kMinNodes << ";";
+    if (thin)
+      msg << " its rest-helix radius " << radius << " um is below the grid spacing h = " << h
+          << " um;";
+    msg << " postprocess/SPEED_ACCURACY.md section 2 measured shapes with at least " << kMinNodes
+        << " nodes and the radius at least h (at 32^3, radius < h, the radius is 7 % and the wave "
+           "speed 48 % off 128^3)\n";
+    PetscCall(PetscPrintf(comm_, "%s", msg.str().c_str()));
+    break;
+  }
+  PetscFunctionReturn(0);
+}
+
+// A motor that turns more than 1/8 of a turn in a step is aliased: the step no longer samples
+// its rotation (the imposed orientation jumps, the rod cannot follow). Returns the fraction
+// of a turn of rod r's motor in a step dt.
+static double MotorTurns(const RodParams &rod, double dt) {
+  return rod.motor->AngularVelocity(0).norm() * dt / (2 * M_PI);
+}
+constexpr double kMaxMotorTurnsPerStep = 0.125;
+
+PetscErrorCode Simulation::CheckMotorStep(PetscReal dt, std::string *why) {
+  PetscFunctionBeginUser;
+  for (size_t r = 0; r < rods_.rods.size(); ++r) {
+    const double turns = MotorTurns(rods_.rods[r], dt);
+    if (turns <= kMaxMotorTurnsPerStep) continue;
+    const double rate = turns / dt;
+    std::ostringstream msg;
+    msg.precision(6);
+    msg << "rod " << r << "'s motor at " << rate << " Hz (-rod" << r << "_motor_frequency) turns "
+        << turns << " turns in a step of " << dt
+        << " s, more than the limit of 1/8 turn per step (dt <= " << kMaxMotorTurnsPerStep / rate
+        << " s at this rate)";
+    PetscCheck(why, comm_, PETSC_ERR_ARG_OUTOFRANGE, "%s; reduce -ts_dt or the motor frequency",
+               msg.str().c_str());
+    *why = msg.str();
+    break;
+  }
   PetscFunctionReturn(0);
 }
 
@@ -157,6 +325,12 @@ PetscErrorCode Simulation::SetupTimeStepper() {
   PetscCall(TSGetTimeStep(ts_, &dt));
   PetscCheck(dt > 0 && std::isfinite(dt), comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-ts_dt must be positive (s), got %g", (double)dt);
+  // Fixed steps are checked here; adaptive ones after each step (CheckState).
+  TSAdapt adapt;
+  PetscBool fixed;
+  PetscCall(TSGetAdapt(ts_, &adapt));
+  PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &fixed));
+  if (fixed) PetscCall(CheckMotorStep(dt, nullptr));
   PetscFunctionReturn(0);
 }
 
@@ -220,6 +394,21 @@ PetscErrorCode Simulation::CheckUnusedOptions() {
 PetscErrorCode Simulation::RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void *ctx) {
   auto *sim = static_cast<Simulation *>(ctx);
   PetscFunctionBeginUser;
+  // A stage that has blown up stops the run (PostStep) instead of failing in the fluid solve.
+  std::string why;
+  PetscCall(sim->StateProblem(Y, why));
+  if (!why.empty()) {
+    if (!sim->Stopped()) {
+      std::ostringstream msg;
+      msg.precision(6);
+      msg << "unstable in the step from t = " << sim->t_prev_ << " s (step " << sim->step_prev_
+          << "): at a stage at t = " << t << " s " << why
+          << "; reduce -ts_dt or use a more stable -ts_type";
+      sim->stop_reason_ = msg.str();
+    }
+    PetscCall(VecSet(Ydot, 0));
+    PetscFunctionReturn(0);
+  }
   if (sim->split_) {
     PetscCall(sim->split_->ExplicitRate(ts, t, Y, Ydot));
   } else if (sim->fluid_) {
@@ -265,17 +454,59 @@ PetscErrorCode Simulation::PostStep(TS ts) {
   PetscFunctionReturn(0);
 }
 
+// Describes in why a state with a non-finite value or a node farther from its motor than twice
+// the rod's length (only a rod stretched to twice its length reaches there); empty if none.
+PetscErrorCode Simulation::StateProblem(Vec Y, std::string &why) {
+  const PetscScalar *y;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayRead(Y, &y));
+  for (size_t r = 0; r < rods_.rods.size() && why.empty(); ++r) {
+    const RodParams &rod = rods_.rods[r];
+    for (PetscInt k = 0; k < rod.M && why.empty(); ++k) {
+      const PetscScalar *node = y + kRodNodeDof * (rods_.offset[r] + k);
+      const Eigen::Map<const Eigen::Matrix<PetscScalar, kRodNodeDof, 1>> v(node);
+      const double d = (Eigen::Vector3d(node[0], node[1], node[2]) - rod.motor_position).norm();
+      if (!v.allFinite())
+        why = "rod " + std::to_string(r) + " node " + std::to_string(k) +
+              " has a non-finite position or orientation";
+      else if (!(d <= 2 * rod.length))
+        why = "rod " + std::to_string(r) + " node " + std::to_string(k) + " is " +
+              std::to_string(d) + " um from its motor, more than twice the rod's length";
+    }
+  }
+  PetscCall(VecRestoreArrayRead(Y, &y));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode Simulation::CheckState(PetscInt step, PetscReal t, Vec Y) {
   PetscFunctionBeginUser;
+  if (Stopped()) PetscFunctionReturn(0); // a stage of the step blew up (RHSFunction)
   PetscCall(RodStateGetNodes(rods_, Y, nodes_));
   std::ostringstream why;
+  std::string problem, aliased;
+  // Adaptive steps grow: the step just taken must not alias a motor (the likely cause of the rest).
+  PetscCall(CheckMotorStep(t - t_prev_, &aliased));
+  why << aliased;
+  if (why.str().empty()) PetscCall(StateProblem(Y, problem));
+  why << problem;
+  if (why.str().empty() && fluid_) {
+    // The loads and the fluid velocity of the step's last right-hand side: non-finite, or a
+    // fluid that crosses the box in one step.
+    for (size_t r = 0; r < coupling_.Loads().size() && why.str().empty(); ++r)
+      for (size_t k = 0; k < coupling_.Loads()[r].f.size(); ++k)
+        if (!coupling_.Loads()[r].f[k].allFinite() || !coupling_.Loads()[r].n[k].allFinite()) {
+          why << "rod " << r << " node " << k << " has a non-finite load";
+          break;
+        }
+    PetscReal u_max = 0;
+    if (why.str().empty() && coupling_.FluidVelocity())
+      PetscCall(VecNorm(coupling_.FluidVelocity(), NORM_INFINITY, &u_max));
+    const double dt = t - t_prev_, L = *std::max_element(box_length_.begin(), box_length_.end());
+    if (why.str().empty() && !(u_max * dt <= L))
+      why << "the fluid velocity " << u_max << " um/s crosses the box (" << L
+          << " um) in the step of " << dt << " s";
+  }
   for (size_t r = 0; r < nodes_.size() && why.str().empty(); ++r) {
-    for (size_t k = 0; k < nodes_[r].size(); ++k)
-      if (!nodes_[r].X[k].allFinite() || !nodes_[r].q[k].coeffs().allFinite()) {
-        why << "rod " << r << " node " << k << " has a non-finite position or orientation";
-        break;
-      }
-    if (!why.str().empty()) break;
     const RodMaxStrain s = MaxStrains(rods_.rods[r].material, rods_.rods[r].ds, nodes_[r]);
     const double worst = std::max({s.shear1, s.shear2, s.stretch});
     if (r == 0) max_strain_ = 0;
@@ -389,6 +620,9 @@ PetscErrorCode Simulation::WriteCheckpoint(PetscInt step, PetscReal t, PetscReal
   c.next_output = next_output_, c.next_checkpoint = next_checkpoint_;
   c.rod_count = (PetscInt)rods_.rods.size(), c.nodes = rods_.NumNodes();
   for (int d = 0; d < 3; ++d) c.grid_n[d] = have_grid_ ? grid_.n[d] : 0;
+  c.domain_length = box_length_;
+  c.fluid_model = (PetscInt)fluid_params_.model;
+  c.rod_parameters = RodParameters();
   PetscCall(VecGetSize(Y, &n));
   PetscCall(VecGetArrayRead(Y, &y));
   c.state.assign(y, y + n);
@@ -408,16 +642,58 @@ PetscErrorCode Simulation::WriteCheckpoint(PetscInt step, PetscReal t, PetscReal
   PetscFunctionReturn(0);
 }
 
+// The physical parameters of the rods that a restart must keep, in the order of the checkpoint's
+// /rod_parameters.
+std::vector<PetscScalar> Simulation::RodParameters() const {
+  std::vector<PetscScalar> v;
+  for (const RodParams &p : rods_.rods) {
+    const RodMaterial &m = p.material;
+    v.insert(v.end(), {p.length, m.a1, m.a2, m.a3, m.b1, m.b2, m.b3, m.kappa1, m.kappa2, m.tau});
+  }
+  return v;
+}
+
 // The header's checks against the options, then the data.
 PetscErrorCode Simulation::ReadCheckpoint(const std::string &path) {
+  static const char *const rod_names[Checkpoint::kRodParameters] = {
+      "length", "a1", "a2", "a3", "b1", "b2", "b3", "kappa1", "kappa2", "tau"};
+  static const char *const model_names[] = {"stokes", "navier_stokes", "none"};
   Checkpoint c;
   PetscFunctionBeginUser;
   PetscCall(CheckpointReadHeader(comm_, path, c));
+  PetscReal t_max;
+  PetscCall(TSGetMaxTime(ts_, &t_max));
+  PetscCheck(t_max > c.time, comm_, PETSC_ERR_ARG_OUTOFRANGE,
+             "-restart %s: the checkpoint is at t = %g s, and -ts_max_time %g s is not later: "
+             "nothing to continue; give a later -ts_max_time",
+             path.c_str(), (double)c.time, (double)t_max);
+  // Checkpoints from before these were stored leave them unknown (0, -1, none): not checked.
+  for (int d = 0; d < 3; ++d)
+    PetscCheck(c.domain_length[d] == 0 || c.domain_length[d] == box_length_[d], comm_,
+               PETSC_ERR_ARG_INCOMP,
+               "-restart %s: the checkpoint's box is %g um long in direction %d, -domain_length "
+               "gives %g um",
+               path.c_str(), (double)c.domain_length[d], d, (double)box_length_[d]);
+  PetscCheck(c.fluid_model < 0 || c.fluid_model == (PetscInt)fluid_params_.model, comm_,
+             PETSC_ERR_ARG_INCOMP,
+             "-restart %s: the checkpoint's -fluid_model is %s, the options give %s", path.c_str(),
+             model_names[std::min<PetscInt>(std::max<PetscInt>(c.fluid_model, 0), 2)],
+             model_names[fluid_params_.model]);
   PetscCheck(c.rod_count == (PetscInt)rods_.rods.size() && c.nodes == rods_.NumNodes(), comm_,
              PETSC_ERR_ARG_INCOMP,
              "-restart %s: the checkpoint has %" PetscInt_FMT " rods with %" PetscInt_FMT
              " nodes in all, the options give %zu rods with %" PetscInt_FMT " nodes",
              path.c_str(), c.rod_count, c.nodes, rods_.rods.size(), rods_.NumNodes());
+  const std::vector<PetscScalar> here = RodParameters();
+  for (size_t i = 0; i < c.rod_parameters.size(); ++i) {
+    const size_t r = i / Checkpoint::kRodParameters, k = i % Checkpoint::kRodParameters;
+    PetscCheck(c.rod_parameters[i] == here[i], comm_, PETSC_ERR_ARG_INCOMP,
+               "-restart %s: rod %zu's -rod%zu_%s (or -rod_%s%s) is %g in the checkpoint, the "
+               "options give %g",
+               path.c_str(), r, r, rod_names[k], rod_names[k],
+               k + 1 == Checkpoint::kRodParameters ? ", signed by -rod_handedness" : "",
+               (double)c.rod_parameters[i], (double)here[i]);
+  }
   for (int d = 0; d < 3; ++d) {
     const PetscInt here = have_grid_ ? grid_.n[d] : 0;
     PetscCheck(c.grid_n[d] == here, comm_, PETSC_ERR_ARG_INCOMP,

@@ -68,6 +68,13 @@ private:
   PetscErrorCode SetupTimeStepper();
   PetscErrorCode SetupFluid();
   PetscErrorCode CheckUnusedOptions();
+  PetscErrorCode CheckOptionValues();
+  PetscErrorCode CheckRodPlacement();
+  PetscErrorCode WarnCoarseRods();
+  // Refuses (why null) or describes in *why a step dt that turns a motor by more than 1/8 turn.
+  PetscErrorCode CheckMotorStep(PetscReal dt, std::string *why);
+  PetscErrorCode StateProblem(Vec Y, std::string &why);
+  std::vector<PetscScalar> RodParameters() const;
   // TS callbacks.
   static PetscErrorCode RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void *ctx);
   static PetscErrorCode PreStep(TS ts);
