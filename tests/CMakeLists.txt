@@ -82,7 +82,8 @@ flagella_add_test(implicit_steps EXE test_implicit LABELS regression)
 file(GLOB scene_files RELATIVE ${PROJECT_SOURCE_DIR}/options ${PROJECT_SOURCE_DIR}/options/*.opts)
 foreach(scene ${scene_files})
   string(REGEX REPLACE "\\.opts$" "" name ${scene})
-  if(name STREQUAL "paper_table1" OR name STREQUAL "pair_geometry" OR name STREQUAL "pair_stepping")
+  if(name STREQUAL "paper_table1" OR name STREQUAL "pair_geometry" OR name STREQUAL "pair_stepping"
+     OR name STREQUAL "krylov_cycles")
     continue()
   endif()
   add_test(NAME scene_${name}
@@ -91,6 +92,14 @@ foreach(scene ${scene_files})
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(scene_${name} PROPERTIES LABELS regression)
 endforeach()
+
+# krylov_cycles.opts is appended after a scene.
+add_test(NAME scene_krylov_cycles
+  COMMAND $<TARGET_FILE:flagella> -options_file options/quick_single_ccw.opts
+          -options_file options/krylov_cycles.opts -ts_max_steps 2
+          -output_dir ${CMAKE_BINARY_DIR}/scenes/krylov_cycles
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(scene_krylov_cycles PROPERTIES LABELS regression)
 
 # pair_stepping.opts is appended after a scene with contact.
 add_test(NAME scene_pair_stepping

@@ -235,7 +235,7 @@ TEST(Dynamics, MirrorSymmetricPairInContactStaysMirrorSymmetric) {
       "-grid_n 16 -domain_length 4 -rods 2 -rod_length 1.5 -rod0_handedness left "
       "-rod1_handedness right -rod0_motor_position 1.625,2,1 -rod1_motor_position 2.375,2,1 "
       "-rod0_motor_frequency 100 -rod1_motor_frequency -100 -ib_repulsion_stiffness 0.2 "
-      "-fluid_solver fft -output_interval 1e-4 ";
+      "-fluid_solver fft -output_interval 1e-4 -allow_initial_contact ";
   const std::string euler = pair + "-ts_type euler -ts_dt 5e-7 -ts_max_time 4e-4";
   const auto a = RunScene(PETSC_COMM_WORLD, euler + " -ib_repulsion_distance 0.8");
   const auto apart = RunScene(PETSC_COMM_WORLD, euler + " -ib_repulsion_distance 0.01");

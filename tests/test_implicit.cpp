@@ -135,8 +135,7 @@ TEST(SplitJacobian, FixedMultigridCyclesPerSolveStayCloseToTheFftPath) {
 }
 
 TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
-  // Two straight rods 0.03 um apart (repulsion range 0.04 um): every node is in contact (set up
-  // 0.05 um apart, as rods may not start closer than the range, then moved together). The
+  // Two straight rods 0.03 um apart (repulsion range 0.04 um): every node is in contact. The
   // Jacobian of F = Ydot - L(Y) applied to a perturbation of rod 1 only must match centred
   // differences of F also in the rows of rod 0, which see rod 1 through the analytic blocks
   // between rods alone.
@@ -144,11 +143,12 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   const std::string dir = mkdtemp(tmpl);
   PETSC_OK(PetscOptionsClear(nullptr));
   PETSC_OK(PetscOptionsInsertString(
-      nullptr, (kScene +
-                " -rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.05,5,2 "
-                "-ts_type rosw -ts_dt 1e-5 -ts_max_time 1e-5 -output_dir " +
-                dir)
-                   .c_str()));
+      nullptr,
+      (kScene +
+       " -rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.03,5,2 -allow_initial_contact "
+       "-ts_type rosw -ts_dt 1e-5 -ts_max_time 1e-5 -output_dir " +
+       dir)
+          .c_str()));
   Simulation sim;
   ASSERT_EQ(sim.Setup(PETSC_COMM_SELF), 0);
   TS ts = sim.Stepper();
@@ -156,10 +156,6 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   ASSERT_EQ(TSSetUp(ts), 0);
   const PetscInt rod1 = kRodNodeDof * sim.Rods().offset[1], n = kRodNodeDof * sim.Rods().NumNodes();
   Vec Y = sim.State(), Ydot, V, Yp, Ym, Fp, Fm, JV;
-  PetscScalar *y;
-  PETSC_OK(VecGetArray(Y, &y));
-  for (PetscInt i = rod1; i < n; i += kRodNodeDof) y[i] -= 0.02;
-  PETSC_OK(VecRestoreArray(Y, &y));
   PETSC_OK(VecDuplicate(Y, &Ydot));
   PETSC_OK(VecDuplicate(Y, &V));
   PETSC_OK(VecDuplicate(Y, &Yp));
@@ -221,7 +217,7 @@ std::vector<double> PressedContactDistances(const std::string &stepping) {
       "-rods 2 -rod_kappa1 0 -rod_tau 0 -rod0_motor_position 4,5,2 -rod1_motor_position 6,5.28,2 "
       "-rod0_motor_axis 0.3,0,1 -rod1_motor_axis -0.3,0,1 -rod0_motor_frequency 0 "
       "-rod1_motor_frequency 0 -ib_repulsion_distance 0.3125 -ib_repulsion_stiffness 200 "
-      "-max_strain 0.2 -ts_type rosw -ts_rosw_type 2m -ts_adapt_type none ";
+      "-max_strain 0.2 -ts_type rosw -ts_rosw_type 2m -ts_adapt_type none -allow_initial_contact ";
   std::vector<double> distances;
   for (int ms = 2; ms <= 12; ms += 2) {
     const Outcome out = RunScene(scene + stepping + " -ts_max_time " + std::to_string(ms * 1e-3));

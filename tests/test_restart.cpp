@@ -102,14 +102,13 @@ TEST_P(Restart, ContinuesExactly) {
   RemoveDir(whole), RemoveDir(split);
 }
 
-// The third: the split scheme with the rods at the edge of contact from the start (motors
-// 0.081 um apart, D = 0.08 um: rods may not start closer), so that the near field and the pairs
-// about to close are in its Jacobian.
+// The third: the split scheme with the rods in contact from the start (motors 0.078 um apart,
+// D = 0.08 um), so that the near field and the pairs about to close are in its Jacobian.
 INSTANTIATE_TEST_SUITE_P(Models, Restart,
                          ::testing::Values("-fluid_model stokes", "-fluid_model navier_stokes",
                                            "-fluid_model stokes -ts_type rosw -ts_rosw_type 2m "
-                                           "-ts_adapt_type none -rod1_motor_position 1.581,2,1 "
-                                           "-ib_repulsion_distance 0.08"));
+                                           "-ts_adapt_type none -rod1_motor_position 1.578,2,1 "
+                                           "-ib_repulsion_distance 0.08 -allow_initial_contact"));
 
 TEST(RestartErrors, MismatchedRodsOrGridAreRejected) {
   const std::string dir = SharedTempDir("flagella_restart_bad_");

@@ -38,8 +38,9 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
 // or one of PETSc's flag forms (monitors, viewers, -help, -snes_mf_operator, ...). The words of
 // the database are split as PETSc splits them when it inserts them (PetscOptionsValidKey).
 PetscErrorCode Simulation::CheckOptionValues() {
-  static const char *const our_flags[] = {"allow_unused_options", "fluid_advection", "markers",
-                                          "output_fluid", "h"};
+  static const char *const our_flags[] = {
+      "allow_unused_options", "fluid_advection",       "markers",
+      "output_fluid",         "allow_initial_contact", "h"};
   static const char *const petsc_flag_forms[] = {"monitor",
                                                  "view",
                                                  "converged_reason",
@@ -124,6 +125,11 @@ PetscErrorCode Simulation::ReadOptions() {
   PetscCall(PetscOptionsBool("-allow_unused_options",
                              "Run even if some given options are never used", "Simulation",
                              params_.allow_unused, &params_.allow_unused, nullptr));
+  PetscCall(PetscOptionsBool("-allow_initial_contact",
+                             "Let rods start closer than -ib_repulsion_distance (in contact: the "
+                             "repulsion pushes them apart), not at the same motor position",
+                             "Simulation", params_.allow_initial_contact,
+                             &params_.allow_initial_contact, nullptr));
   PetscOptionsEnd();
   params_.output_dir = dir;
   params_.restart = restart;
@@ -217,13 +223,14 @@ PetscErrorCode Simulation::CheckRodPlacement() {
                  "rods %zu and %zu start at the same motor position (%g, %g, %g) um; give each "
                  "rod its own -rod<i>_motor_position",
                  a, b, p.motor_position[0], p.motor_position[1], p.motor_position[2]);
-      for (size_t k = 0; k < nodes_[a].size(); ++k)
+      for (size_t k = 0; k < nodes_[a].size() && !params_.allow_initial_contact; ++k)
         for (size_t l = 0; l < nodes_[b].size(); ++l) {
           const double d = (nodes_[a].X[k] - nodes_[b].X[l]).norm();
           PetscCheck(d >= D, comm_, PETSC_ERR_ARG_WRONG,
                      "rods %zu and %zu overlap at the start: node %zu of rod %zu and node %zu of "
                      "rod %zu are %g um apart, closer than -ib_repulsion_distance %g um; move "
-                     "-rod%zu_motor_position or -rod%zu_motor_position",
+                     "-rod%zu_motor_position or -rod%zu_motor_position (or give "
+                     "-allow_initial_contact)",
                      a, b, k, a, l, b, d, D, a, b);
         }
     }

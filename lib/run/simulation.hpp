@@ -41,6 +41,8 @@ struct SimulationParams {
   PetscBool output_fluid = PETSC_FALSE;
   std::string restart; // checkpoint file to continue from
   PetscBool allow_unused = PETSC_FALSE;
+  PetscBool allow_initial_contact =
+      PETSC_FALSE; // rods may start closer than the repulsion distance
 };
 
 class Simulation {
