@@ -143,11 +143,12 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   const std::string dir = mkdtemp(tmpl);
   PETSC_OK(PetscOptionsClear(nullptr));
   PETSC_OK(PetscOptionsInsertString(
-      nullptr, (kScene +
-                " -rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.03,5,2 "
-                "-ts_type rosw -ts_dt 1e-5 -ts_max_time 1e-5 -output_dir " +
-                dir)
-                   .c_str()));
+      nullptr,
+      (kScene +
+       " -rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.03,5,2 -allow_initial_contact "
+       "-ts_type rosw -ts_dt 1e-5 -ts_max_time 1e-5 -output_dir " +
+       dir)
+          .c_str()));
   Simulation sim;
   ASSERT_EQ(sim.Setup(PETSC_COMM_SELF), 0);
   TS ts = sim.Stepper();
@@ -216,7 +217,7 @@ std::vector<double> PressedContactDistances(const std::string &stepping) {
       "-rods 2 -rod_kappa1 0 -rod_tau 0 -rod0_motor_position 4,5,2 -rod1_motor_position 6,5.28,2 "
       "-rod0_motor_axis 0.3,0,1 -rod1_motor_axis -0.3,0,1 -rod0_motor_frequency 0 "
       "-rod1_motor_frequency 0 -ib_repulsion_distance 0.3125 -ib_repulsion_stiffness 200 "
-      "-max_strain 0.2 -ts_type rosw -ts_rosw_type 2m -ts_adapt_type none ";
+      "-max_strain 0.2 -ts_type rosw -ts_rosw_type 2m -ts_adapt_type none -allow_initial_contact ";
   std::vector<double> distances;
   for (int ms = 2; ms <= 12; ms += 2) {
     const Outcome out = RunScene(scene + stepping + " -ts_max_time " + std::to_string(ms * 1e-3));

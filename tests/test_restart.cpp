@@ -108,7 +108,7 @@ INSTANTIATE_TEST_SUITE_P(Models, Restart,
                          ::testing::Values("-fluid_model stokes", "-fluid_model navier_stokes",
                                            "-fluid_model stokes -ts_type rosw -ts_rosw_type 2m "
                                            "-ts_adapt_type none -rod1_motor_position 1.578,2,1 "
-                                           "-ib_repulsion_distance 0.08"));
+                                           "-ib_repulsion_distance 0.08 -allow_initial_contact"));
 
 TEST(RestartErrors, MismatchedRodsOrGridAreRejected) {
   const std::string dir = SharedTempDir("flagella_restart_bad_");

@@ -41,6 +41,8 @@ struct SimulationParams {
   PetscBool output_fluid = PETSC_FALSE;
   std::string restart; // checkpoint file to continue from
   PetscBool allow_unused = PETSC_FALSE;
+  PetscBool allow_initial_contact =
+      PETSC_FALSE; // rods may start closer than the repulsion distance
 };
 
 class Simulation {
@@ -68,6 +70,13 @@ private:
   PetscErrorCode SetupTimeStepper();
   PetscErrorCode SetupFluid();
   PetscErrorCode CheckUnusedOptions();
+  PetscErrorCode CheckOptionValues();
+  PetscErrorCode CheckRodPlacement();
+  PetscErrorCode WarnCoarseRods();
+  // Refuses (why null) or describes in *why a step dt that turns a motor by more than 1/8 turn.
+  PetscErrorCode CheckMotorStep(PetscReal dt, std::string *why);
+  PetscErrorCode StateProblem(Vec Y, std::string &why);
+  std::vector<PetscScalar> RodParameters() const;
   // TS callbacks.
   static PetscErrorCode RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void *ctx);
   static PetscErrorCode PreStep(TS ts);
