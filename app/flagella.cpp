@@ -14,8 +14,8 @@ int main(int argc, char **argv) {
   flagella::Simulation sim;
   PetscCall(sim.Setup(PETSC_COMM_WORLD));
   PetscCall(sim.Run());
-  const bool stopped = sim.Stopped();
+  const int code = sim.ExitCode();
   PetscCall(sim.Destroy());
   PetscCall(PetscFinalize());
-  return stopped ? 2 : 0;
+  return code;
 }

@@ -24,7 +24,7 @@ add_library(flagella_ib ib/ib_transfer.cpp ib/repulsion.cpp ib/near_field.cpp ib
   ib/coupling.cpp)
 target_link_libraries(flagella_ib PUBLIC flagella_fluid flagella_rod)
 
-add_library(flagella_io io/vtk_output.cpp io/fluid_output.cpp io/checkpoint.cpp)
+add_library(flagella_io io/vtk_output.cpp io/fluid_output.cpp io/checkpoint.cpp io/write_file.cpp)
 target_link_libraries(flagella_io PUBLIC flagella_grid Eigen3::Eigen PkgConfig::HDF5
   PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOParallelXML VTK::ParallelMPI)
 

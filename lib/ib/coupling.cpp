@@ -51,16 +51,20 @@ PetscErrorCode IBCoupling::Setup(const Grid &grid, const RodSet &rods, const Cou
   params_ = params;
   fluid_ = fluid;
   PetscCall(transfer_.Setup(grid, (int)params.kernel_width));
+  // Zero, not uninitialized: both are written out (fluid.pvd, rods' velocity) before the first
+  // right-hand side.
   PetscCall(DMCreateGlobalVector(grid.vec, &fb_));
   PetscCall(DMCreateGlobalVector(grid.vec, &u_));
+  PetscCall(VecZeroEntries(fb_));
+  PetscCall(VecZeroEntries(u_));
   laws_.clear();
   const size_t K = rods.rods.size();
   nodes_.resize(K), loads_.resize(K), velocities_.resize(K);
   for (size_t r = 0; r < K; ++r) {
     const PetscInt M = rods.rods[r].M;
     loads_[r].Resize(M);
-    velocities_[r].V.resize(M);
-    velocities_[r].Omega.resize(M);
+    velocities_[r].V.assign(M, Eigen::Vector3d::Zero());
+    velocities_[r].Omega.assign(M, Eigen::Vector3d::Zero());
   }
   PetscFunctionReturn(0);
 }

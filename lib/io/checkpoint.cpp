@@ -1,8 +1,13 @@
 // Checkpoint files (the layout is in checkpoint.hpp).
 #include "io/checkpoint.hpp"
 
-#include <petscviewerhdf5.h>
+#include "io/write_file.hpp"
 
+#include <hdf5.h>
+#include <petscviewerhdf5.h>
+#include <sys/stat.h>
+
+#include <cerrno>
 #include <cstdio>
 #include <fstream>
 
@@ -80,14 +85,14 @@ template <class F> PetscErrorCode ForEachAttribute(Checkpoint &c, F &&f) {
 
 } // namespace
 
-PetscErrorCode CheckpointWrite(MPI_Comm comm, const std::string &path, const Checkpoint &c) {
-  const std::string tmp = path + ".tmp";
+namespace {
+
+// Every dataset and attribute of c into the new file `path`.
+PetscErrorCode WriteFile(MPI_Comm comm, const std::string &path, const Checkpoint &c) {
   PetscViewer viewer;
   char *options;
-  PetscMPIInt rank;
   PetscFunctionBeginUser;
-  PetscCallMPI(MPI_Comm_rank(comm, &rank));
-  PetscCall(PetscViewerHDF5Open(comm, tmp.c_str(), FILE_MODE_WRITE, &viewer));
+  PetscCall(PetscViewerHDF5Open(comm, path.c_str(), FILE_MODE_WRITE, &viewer));
   PetscCall(WriteRootArray(viewer, comm, "rods", c.state.data(), (PetscInt)c.state.size()));
   if (!c.tip_phase.empty())
     PetscCall(WriteRootArray(viewer, comm, "tip_phase", c.tip_phase.data(),
@@ -109,6 +114,32 @@ PetscErrorCode CheckpointWrite(MPI_Comm comm, const std::string &path, const Che
   PetscCall(PetscViewerHDF5WriteAttribute(viewer, "rods", "options", PETSC_STRING, options));
   PetscCall(PetscFree(options));
   PetscCall(PetscViewerDestroy(&viewer));
+  PetscFunctionReturn(0);
+}
+
+// Runs f with PETSc's errors (an HDF5 call that failed) returned quietly instead of printed.
+template <class F> PetscErrorCode Quietly(F &&f, PetscErrorCode *result, int *err) {
+  PetscFunctionBeginUser;
+  PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr));
+  errno = 0;
+  *result = f();
+  *err = errno ? errno : EIO;
+  PetscCall(PetscPopErrorHandler());
+  PetscFunctionReturn(0);
+}
+
+} // namespace
+
+PetscErrorCode CheckpointWrite(MPI_Comm comm, const std::string &path, const Checkpoint &c) {
+  const std::string tmp = path + ".tmp";
+  PetscMPIInt rank;
+  PetscErrorCode failed = 0;
+  int err = 0;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  PetscCall(Quietly([&] { return WriteFile(comm, tmp, c); }, &failed, &err));
+  if (failed && rank == 0) std::remove(tmp.c_str());
+  PetscCheck(!failed, comm, PETSC_ERR_FILE_WRITE, "%s", WriteFailure(path, err).c_str());
   int renamed = 0;
   if (rank == 0) renamed = std::rename(tmp.c_str(), path.c_str()) == 0;
   PetscCallMPI(MPI_Bcast(&renamed, 1, MPI_INT, 0, comm));
@@ -117,21 +148,15 @@ PetscErrorCode CheckpointWrite(MPI_Comm comm, const std::string &path, const Che
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode CheckpointReadHeader(MPI_Comm comm, const std::string &path, Checkpoint &c) {
+namespace {
+
+PetscErrorCode ReadHeader(MPI_Comm comm, const std::string &path, Checkpoint &c) {
   PetscViewer viewer;
   PetscFunctionBeginUser;
-  {
-    std::ifstream probe(path);
-    int readable = (bool)probe;
-    PetscCallMPI(MPI_Bcast(&readable, 1, MPI_INT, 0, comm));
-    PetscCheck(readable, comm, PETSC_ERR_FILE_OPEN, "-restart %s: cannot read the file",
-               path.c_str());
-  }
   PetscCall(PetscViewerHDF5Open(comm, path.c_str(), FILE_MODE_READ, &viewer));
   PetscBool has;
   PetscCall(PetscViewerHDF5HasAttribute(viewer, "rods", "step", &has));
-  PetscCheck(has, comm, PETSC_ERR_FILE_UNEXPECTED,
-             "-restart %s: not a flagella checkpoint (no /rods with a step)", path.c_str());
+  PetscCheck(has, comm, PETSC_ERR_FILE_UNEXPECTED, "no /rods with a step");
   PetscCall(ForEachAttribute(c, [&](const char *name, PetscDataType type, void *value) {
     return PetscViewerHDF5ReadAttribute(viewer, "rods", name, type, nullptr, value);
   }));
@@ -139,7 +164,7 @@ PetscErrorCode CheckpointReadHeader(MPI_Comm comm, const std::string &path, Chec
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode CheckpointReadData(MPI_Comm comm, const std::string &path, Checkpoint &c) {
+PetscErrorCode ReadData(MPI_Comm comm, const std::string &path, Checkpoint &c) {
   PetscViewer viewer;
   PetscFunctionBeginUser;
   PetscCall(PetscViewerHDF5Open(comm, path.c_str(), FILE_MODE_READ, &viewer));
@@ -159,6 +184,54 @@ PetscErrorCode CheckpointReadData(MPI_Comm comm, const std::string &path, Checkp
         ReadRootArray(viewer, comm, "marker_seed_time", c.marker_seed_time.data(), c.markers));
   }
   PetscCall(PetscViewerDestroy(&viewer));
+  PetscFunctionReturn(0);
+}
+
+constexpr const char *kNotACheckpoint = "-restart %s: checkpoint is truncated or not a flagella "
+                                        "checkpoint";
+
+} // namespace
+
+// PETSc's HDF5 viewer fails on a file that is not HDF5 or is truncated with HDF5's words; these
+// say what it means for a restart.
+PetscErrorCode CheckpointReadHeader(MPI_Comm comm, const std::string &path, Checkpoint &c) {
+  PetscFunctionBeginUser;
+  struct stat st;
+  int kind = stat(path.c_str(), &st) != 0 ? 0 : S_ISDIR(st.st_mode) ? 2 : 1; // none, dir, file
+  if (kind == 1) {
+    std::ifstream probe(path);
+    kind = probe ? 1 : 0;
+  }
+  htri_t hdf5 = -1;
+  if (kind == 1) {
+    // H5Fis_hdf5 on a file that is not HDF5 prints HDF5's error stack unless it is silenced.
+    H5E_auto2_t handler;
+    void *data;
+    H5Eget_auto2(H5E_DEFAULT, &handler, &data);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    hdf5 = H5Fis_hdf5(path.c_str());
+    H5Eset_auto2(H5E_DEFAULT, handler, data);
+  }
+  int checks[2] = {kind, hdf5 > 0};
+  PetscCallMPI(MPI_Bcast(checks, 2, MPI_INT, 0, comm));
+  PetscCheck(checks[0] != 0, comm, PETSC_ERR_FILE_OPEN, "-restart %s: cannot read the file",
+             path.c_str());
+  PetscCheck(checks[0] != 2, comm, PETSC_ERR_FILE_OPEN, "-restart %s: %s is a directory",
+             path.c_str(), path.c_str());
+  PetscCheck(checks[1], comm, PETSC_ERR_FILE_UNEXPECTED, kNotACheckpoint, path.c_str());
+  PetscErrorCode failed = 0;
+  int err = 0;
+  PetscCall(Quietly([&] { return ReadHeader(comm, path, c); }, &failed, &err));
+  PetscCheck(!failed, comm, PETSC_ERR_FILE_UNEXPECTED, kNotACheckpoint, path.c_str());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CheckpointReadData(MPI_Comm comm, const std::string &path, Checkpoint &c) {
+  PetscErrorCode failed = 0;
+  int err = 0;
+  PetscFunctionBeginUser;
+  PetscCall(Quietly([&] { return ReadData(comm, path, c); }, &failed, &err));
+  PetscCheck(!failed, comm, PETSC_ERR_FILE_UNEXPECTED, kNotACheckpoint, path.c_str());
   PetscFunctionReturn(0);
 }
 

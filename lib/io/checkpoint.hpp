@@ -7,8 +7,8 @@
 //   attributes of /rods: time, step, dt, next_output, next_checkpoint, rod_count, nodes,
 //   markers, marker_seedings, grid_n0, grid_n1, grid_n2 (0 without a grid), and options (the
 //   resolved options database as text).
-// A checkpoint is written as <path>.tmp and renamed when complete, so a crash never leaves a
-// truncated checkpoint under its final name.
+// A checkpoint is written as <path>.tmp and renamed when complete, so a crash or a full disk
+// ("no space left writing PATH") never leaves a truncated checkpoint under its final name.
 #pragma once
 
 #include <petscvec.h>
@@ -30,8 +30,9 @@ struct Checkpoint {
 };
 
 PetscErrorCode CheckpointWrite(MPI_Comm comm, const std::string &path, const Checkpoint &c);
-// The header of the checkpoint at path (an error names an unreadable file or one that is not
-// a checkpoint).
+// The header of the checkpoint at path. The errors say "-restart PATH: cannot read the file",
+// "PATH is a directory", or "checkpoint is truncated or not a flagella checkpoint" (also of
+// CheckpointReadData), not HDF5's words.
 PetscErrorCode CheckpointReadHeader(MPI_Comm comm, const std::string &path, Checkpoint &c);
 // The data of the checkpoint at path, the sizes given by c's state and header: state.size()
 // values of /rods, tip_phase.size() of /tip_phase, and the markers of the header.

@@ -10,6 +10,8 @@
 // owned cells, so the ghosts come from DMDAs with the layout of grid.cell and a box stencil.
 #include "io/fluid_output.hpp"
 
+#include "io/write_file.hpp"
+
 #include <vtkDoubleArray.h>
 #include <vtkImageData.h>
 #include <vtkMPI.h>
@@ -22,6 +24,7 @@
 #include <vtkXMLPImageDataWriter.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <filesystem>
 #include <system_error>
 
@@ -146,24 +149,20 @@ PetscErrorCode AllAgree(MPI_Comm comm, int *ok) {
   PetscFunctionReturn(0);
 }
 
+// Into a string written whole (write_file.hpp): VTK's writer does not notice a write that
+// fails when the file is closed.
 PetscErrorCode WriteSerial(const Grid &grid, vtkImageData *image, const std::string &dir,
                            const std::string &file) {
-  const std::string path = dir + "/" + file, tmp = path + ".tmp";
+  const std::string path = dir + "/" + file;
 
   PetscFunctionBeginUser;
   vtkNew<vtkXMLImageDataWriter> writer;
-  writer->SetFileName(tmp.c_str());
+  writer->WriteToOutputStringOn();
   writer->SetInputData(image);
   writer->SetDataModeToAppended();
   writer->EncodeAppendedDataOff();
-  bool ok = writer->Write() == 1;
-  std::error_code ec;
-  if (ok)
-    ok = MoveInto(tmp, path);
-  else
-    std::filesystem::remove(tmp, ec);
-  PetscCheck(ok, grid.comm, PETSC_ERR_FILE_WRITE, "WriteFluidFields: could not write %s",
-             path.c_str());
+  const bool ok = writer->Write() == 1 && WriteFileWhole(path, writer->GetOutputString());
+  PetscCheck(ok, grid.comm, PETSC_ERR_FILE_WRITE, "%s", WriteFailure(path, errno).c_str());
   PetscFunctionReturn(0);
 }
 
@@ -209,7 +208,7 @@ PetscErrorCode WriteParallel(const Grid &grid, vtkImageData *image, const std::s
   writer->SetEndPiece(rank);
   writer->SetDataModeToAppended();
   writer->EncodeAppendedDataOff();
-  ok = writer->Write() == 1;
+  ok = writer->Write() == 1 && writer->GetErrorCode() == 0;
 
   std::error_code ec;
   PetscCall(AllAgree(grid.comm, &ok));

@@ -1,6 +1,8 @@
 // Rods and markers as VTK poly data, and .pvd time series (vtk_output.hpp).
 #include "io/vtk_output.hpp"
 
+#include "io/write_file.hpp"
+
 #include <vtkCellArray.h>
 #include <vtkDoubleArray.h>
 #include <vtkIntArray.h>
@@ -14,6 +16,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <sstream>
 
 namespace flagella {
@@ -28,24 +31,16 @@ vtkNew<vtkDoubleArray> MakeArray(const std::string &name, int components, vtkIdT
   return a;
 }
 
-bool RenameInto(const std::string &tmp, const std::string &path) {
-  if (std::rename(tmp.c_str(), path.c_str()) == 0) return true;
-  std::remove(tmp.c_str());
-  return false;
-}
-
+// VTK's writers do not notice a write that fails when the file is closed (a full disk leaves a
+// truncated file and success), so they write into a string that is written whole.
 bool WritePolyData(const std::string &path, vtkPolyData *poly) {
-  const std::string tmp = path + ".tmp";
   vtkNew<vtkXMLPolyDataWriter> writer;
-  writer->SetFileName(tmp.c_str());
+  writer->WriteToOutputStringOn();
   writer->SetInputData(poly);
   writer->SetDataModeToAppended();
   writer->EncodeAppendedDataOff();
-  if (writer->Write() != 1) {
-    std::remove(tmp.c_str());
-    return false;
-  }
-  return RenameInto(tmp, path);
+  if (writer->Write() != 1) return false;
+  return WriteFileWhole(path, writer->GetOutputString());
 }
 
 } // namespace
@@ -114,10 +109,12 @@ void TimeSeriesIndex::Truncate(double time) {
   entries_ = std::move(kept);
 }
 
-void TimeSeriesIndex::Read() {
+bool TimeSeriesIndex::Read() {
   entries_.clear();
+  std::ifstream probe(path_);
+  if (probe.peek() == std::ifstream::traits_type::eof()) return false; // missing or empty
   vtkXMLDataElement *root = vtkXMLUtilities::ReadElementFromFile(path_.c_str());
-  if (!root) return;
+  if (!root) return true;
   if (vtkXMLDataElement *collection = root->FindNestedElementWithName("Collection"))
     for (int i = 0; i < collection->GetNumberOfNestedElements(); ++i) {
       vtkXMLDataElement *ds = collection->GetNestedElement(i);
@@ -125,6 +122,7 @@ void TimeSeriesIndex::Read() {
         entries_.emplace_back(std::atof(ds->GetAttribute("timestep")), ds->GetAttribute("file"));
     }
   root->Delete();
+  return true;
 }
 
 bool TimeSeriesIndex::Write() const {
@@ -146,12 +144,9 @@ bool TimeSeriesIndex::Write() const {
     collection->AddNestedElement(ds);
   }
   root->AddNestedElement(collection);
-  const std::string tmp = path_ + ".tmp";
-  if (vtkXMLUtilities::WriteElementToFile(root, tmp.c_str()) != 1) {
-    std::remove(tmp.c_str());
-    return false;
-  }
-  return RenameInto(tmp, path_);
+  std::ostringstream text;
+  vtkXMLUtilities::FlattenElement(root, text);
+  return WriteFileWhole(path_, text.str());
 }
 
 } // namespace flagella

@@ -19,7 +19,7 @@ struct RodPolyData {
 
 // Writes one poly line per rod to `path` (binary appended .vtp) through a temporary file
 // that is renamed into place, so a reader never sees a partial file. Call on one rank.
-// Returns false (and leaves no file) when writing fails.
+// Returns false (errno says why; write_file.hpp) and leaves no file when writing fails.
 bool WriteRodPolyData(const std::string &path, const RodPolyData &data);
 
 // Writes tracer markers as points (one vertex cell each) with the point array `seed_time`,
@@ -28,15 +28,16 @@ bool WriteMarkerPolyData(const std::string &path, const std::vector<Eigen::Vecto
                          const std::vector<double> &seed_time);
 
 // A .pvd collection: datasets with their times. Write() rewrites the whole index through a
-// temporary file that is renamed into place.
+// temporary file that is renamed into place (false, errno set, when that fails).
 class TimeSeriesIndex {
 public:
   explicit TimeSeriesIndex(std::string path) : path_(std::move(path)) {}
   void Add(double time, const std::string &file) { entries_.emplace_back(time, file); }
   // Forgets entries later than `time` (used when a run restarts from a checkpoint).
   void Truncate(double time);
-  // Replaces the entries by those of the file at the index's path, if it exists.
-  void Read();
+  // Replaces the entries by those of the file at the index's path; false (and no entries)
+  // when there is no such file or it is empty.
+  bool Read();
   bool Write() const;
   const std::vector<std::pair<double, std::string>> &entries() const { return entries_; }
 

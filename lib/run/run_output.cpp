@@ -2,16 +2,21 @@
 #include "run/run_output.hpp"
 
 #include "io/fluid_output.hpp"
+#include "io/write_file.hpp"
 #include "rod/diagnostics.hpp"
 
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
+#include <tuple>
 
 namespace flagella {
 
@@ -43,11 +48,20 @@ bool TruncateCsv(const std::string &path, PetscInt step) {
     header = false;
   }
   in.close();
-  const std::string tmp = path + ".tmp";
-  std::ofstream out(tmp);
-  out << kept.str();
-  out.close();
-  return out && std::rename(tmp.c_str(), path.c_str()) == 0;
+  return WriteFileWhole(path, kept.str());
+}
+
+// The step in the name of a file a run writes per output or checkpoint (rods_<step>.vtp,
+// markers_<step>.vtp, fluid_<step>.vti, .pvti and _<rank>.vti, checkpoint_<step>.h5, and their
+// .tmp); -2 for the run's other files but status.json and options.txt (the CSV files, the
+// series and their .tmp); -1 for any other name.
+long long OutputStep(const std::string &name) {
+  static const std::regex stepped(
+      R"((rods|markers|fluid|checkpoint)_([0-9]+)(_[0-9]+)?\.(vtp|vti|pvti|h5)(\.tmp)?)");
+  static const std::regex fixed(R"((rods|pairs)\.csv(\.tmp)?|(rods|markers|fluid)\.pvd(\.tmp)?)");
+  std::smatch m;
+  if (std::regex_match(name, m, stepped)) return std::stoll(m[2]);
+  return std::regex_match(name, fixed) ? -2 : -1;
 }
 
 // A JSON string literal.
@@ -68,15 +82,28 @@ PetscErrorCode RunOutput::Open(MPI_Comm comm, const std::string &dir, const RodS
   comm_ = comm;
   dir_ = dir;
   rods_ = &rods;
+  std::error_code ec;
+  dir_absolute_ = std::filesystem::absolute(dir, ec).lexically_normal().string();
   PetscCallMPI(MPI_Comm_rank(comm, &rank_));
   int made = rank_ == 0 ? (MakeDirectories(dir) ? 0 : errno) : 0;
+  if (made == 0 && rank_ == 0 && !std::filesystem::is_directory(dir, ec)) made = ENOTDIR;
   PetscCallMPI(MPI_Bcast(&made, 1, MPI_INT, 0, comm));
   PetscCheck(made == 0, comm, PETSC_ERR_FILE_OPEN,
              "-output_dir %s: cannot create the directory (%s)", dir.c_str(), std::strerror(made));
+  if (rank_ == 0) RemoveStale(restart ? step : -1);
+  // Through a temporary file, checked before its close.
+  const std::string options = dir + "/options.txt", tmp = options + ".tmp";
   PetscViewer viewer;
-  PetscCall(PetscViewerASCIIOpen(comm, (dir + "/options.txt").c_str(), &viewer));
+  FILE *f = nullptr;
+  PetscCall(PetscViewerASCIIOpen(comm, tmp.c_str(), &viewer));
   PetscCall(PetscOptionsView(nullptr, viewer));
+  PetscCall(PetscViewerASCIIGetPointer(viewer, &f));
+  int err = rank_ == 0 && (std::fflush(f) != 0 || std::ferror(f)) ? (errno ? errno : EIO) : 0;
   PetscCall(PetscViewerDestroy(&viewer));
+  if (rank_ == 0 && !err && std::rename(tmp.c_str(), options.c_str()) != 0) err = errno;
+  if (rank_ == 0 && err) std::remove(tmp.c_str());
+  PetscCallMPI(MPI_Bcast(&err, 1, MPI_INT, 0, comm));
+  PetscCheck(!err, comm, PETSC_ERR_FILE_WRITE, "%s", WriteFailure(options, err).c_str());
   PetscCall(WriteStatus("running", "", step, t, false));
   // The rods as resolved (ds rounded so that the length is exact, handedness as a sign).
   PetscCall(RodSetView(rods, PETSC_VIEWER_STDOUT_(comm)));
@@ -85,21 +112,50 @@ PetscErrorCode RunOutput::Open(MPI_Comm comm, const std::string &dir, const RodS
   fluid_series_ = TimeSeriesIndex(dir + "/fluid.pvd");
   if (restart) PetscCall(Restore(step, t));
   if (rank_ == 0) {
-    const char *mode = restart ? "a" : "w";
-    PetscCall(PetscFOpen(PETSC_COMM_SELF, (dir + "/rods.csv").c_str(), mode, &rods_csv_));
-    if (!restart)
-      PetscCall(PetscFPrintf(PETSC_COMM_SELF, rods_csv_,
-                             "step,time,rod,max_stretch,max_shear,energy,motor_torque,motor_power,"
-                             "helix_radius,helix_pitch,wave_speed\n"));
-    if (rods.rods.size() >= 2) {
-      PetscCall(PetscFOpen(PETSC_COMM_SELF, (dir + "/pairs.csv").c_str(), mode, &pairs_csv_));
-      if (!restart)
-        PetscCall(
-            PetscFPrintf(PETSC_COMM_SELF, pairs_csv_,
-                         "step,time,rod_a,rod_b,distal_separation,linking_number,tip_phase\n"));
-    }
+    PetscCall(OpenCsv("rods.csv", restart,
+                      "step,time,rod,max_stretch,max_shear,energy,motor_torque,motor_power,"
+                      "helix_radius,helix_pitch,wave_speed\n",
+                      &rods_csv_));
+    if (rods.rods.size() >= 2)
+      PetscCall(OpenCsv("pairs.csv", restart,
+                        "step,time,rod_a,rod_b,distal_separation,linking_number,tip_phase\n",
+                        &pairs_csv_));
   }
   PetscFunctionReturn(0);
+}
+
+// A CSV file of the run, continued when append and it has a header already, else new with
+// `header`.
+PetscErrorCode RunOutput::OpenCsv(const std::string &name, bool append, const char *header,
+                                  FILE **f) {
+  const std::string path = dir_ + "/" + name;
+  PetscFunctionBeginUser;
+  std::error_code ec;
+  append = append && std::filesystem::file_size(path, ec) > 0 && !ec;
+  *f = std::fopen(path.c_str(), append ? "a" : "w");
+  PetscCheck(*f, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s", WriteFailure(path, errno).c_str());
+  if (!append)
+    PetscCheck(std::fputs(header, *f) >= 0 && std::fflush(*f) == 0, PETSC_COMM_SELF,
+               PETSC_ERR_FILE_WRITE, "%s", WriteFailure(path, errno).c_str());
+  PetscFunctionReturn(0);
+}
+
+void RunOutput::RemoveStale(PetscInt after) {
+  std::error_code ec;
+  size_t removed = 0;
+  for (const auto &entry : std::filesystem::directory_iterator(dir_, ec)) {
+    if (!entry.is_regular_file(ec)) continue;
+    const std::string name = entry.path().filename().string();
+    const long long step = OutputStep(name);
+    const bool tmp = name.size() > 4 && name.compare(name.size() - 4, 4, ".tmp") == 0;
+    // A restart keeps the series and CSV files (Restore cuts them) and the steps up to its own.
+    const bool stale = step != -1 && (after < 0 || tmp || step > after);
+    if (stale) removed += std::filesystem::remove(entry.path(), ec);
+  }
+  if (removed)
+    PetscCallVoid(PetscPrintf(PETSC_COMM_SELF, "flagella: removed %zu files of an earlier run %s\n",
+                              removed,
+                              after >= 0 ? "after the restart's step" : "from the directory"));
 }
 
 // The series and the CSV files as they were at (step, t).
@@ -107,35 +163,39 @@ PetscErrorCode RunOutput::Restore(PetscInt step, PetscReal t) {
   PetscFunctionBeginUser;
   if (rank_ == 0) {
     bool ok = true;
-    for (TimeSeriesIndex *series : {&rods_series_, &markers_series_, &fluid_series_}) {
-      series->Read();
-      series->Truncate(t);
-      ok = ok && series->Write();
-    }
-    PetscCheck(ok && TruncateCsv(dir_ + "/rods.csv", step) &&
-                   TruncateCsv(dir_ + "/pairs.csv", step),
-               PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
-               "-restart: cannot update the output index of %s", dir_.c_str());
+    for (TimeSeriesIndex *series : {&rods_series_, &markers_series_, &fluid_series_})
+      if (series->Read()) { // no index is written for an output that has none
+        series->Truncate(t);
+        ok = ok && series->Write();
+      }
+    ok = ok && TruncateCsv(dir_ + "/rods.csv", step) && TruncateCsv(dir_ + "/pairs.csv", step);
+    PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "-restart: %s",
+               WriteFailure(dir_ + "/ (the series and CSV files)", errno).c_str());
   }
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode RunOutput::WriteStatus(const char *status, const std::string &reason, PetscInt step,
-                                      PetscReal t, bool checkpoint) {
+                                      PetscReal t, bool checkpoint, PetscInt steps_taken,
+                                      double wall_time, double mean_dt) {
   PetscFunctionBeginUser;
   if (rank_ != 0) PetscFunctionReturn(0);
   std::ostringstream json;
   json.precision(17);
   json << "{\"status\": " << JsonString(status) << ", \"reason\": " << JsonString(reason)
        << ", \"step\": " << step << ", \"time\": " << (double)t << ", \"checkpoint\": "
-       << (checkpoint ? JsonString("checkpoint_" + std::to_string(step) + ".h5") : "null") << "}\n";
+       << (checkpoint ? JsonString("checkpoint_" + std::to_string(step) + ".h5") : "null")
+       << ", \"steps_taken\": " << steps_taken << ", \"wall_time\": " << wall_time
+       << ", \"mean_dt\": ";
+  if (steps_taken > 0)
+    json << mean_dt;
+  else
+    json << "null";
+  json << ", \"output_dir\": " << JsonString(dir_absolute_) << "}\n";
   // Written whole and renamed, so a reader never sees half of it.
-  const std::string path = dir_ + "/status.json", tmp = path + ".tmp";
-  std::ofstream out(tmp);
-  out << json.str();
-  out.close();
-  PetscCheck(out && std::rename(tmp.c_str(), path.c_str()) == 0, PETSC_COMM_SELF,
-             PETSC_ERR_FILE_WRITE, "cannot write %s", path.c_str());
+  const std::string path = dir_ + "/status.json";
+  PetscCheck(WriteFileWhole(path, json.str()), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s",
+             WriteFailure(path, errno).c_str());
   PetscFunctionReturn(0);
 }
 
@@ -169,11 +229,11 @@ PetscErrorCode RunOutput::WriteRods(PetscInt step, PetscReal t, const std::vecto
                   {"force", f}, {"torque", n}, {"velocity", V}};
   data.scalars = {{"strain", strain}};
   const std::string name = "rods_" + std::to_string(step) + ".vtp";
-  PetscCheck(WriteRodPolyData(dir_ + "/" + name, data), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
-             "cannot write %s/%s", dir_.c_str(), name.c_str());
+  PetscCheck(WriteRodPolyData(dir_ + "/" + name, data), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s",
+             WriteFailure(dir_ + "/" + name, errno).c_str());
   rods_series_.Add(t, name);
-  PetscCheck(rods_series_.Write(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
-             "cannot write %s/rods.pvd", dir_.c_str());
+  PetscCheck(rods_series_.Write(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s",
+             WriteFailure(dir_ + "/rods.pvd", errno).c_str());
   PetscCall(WriteDiagnostics(step, t, nodes, loads, velocities));
   PetscFunctionReturn(0);
 }
@@ -184,10 +244,11 @@ PetscErrorCode RunOutput::WriteMarkers(PetscInt step, PetscReal t,
   PetscFunctionBeginUser;
   if (rank_ != 0) PetscFunctionReturn(0);
   const std::string name = "markers_" + std::to_string(step) + ".vtp";
-  PetscCheck(WriteMarkerPolyData(dir_ + "/" + name, X, seed_time) &&
-                 (markers_series_.Add(t, name), markers_series_.Write()),
-             PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot write %s/%s", dir_.c_str(),
-             name.c_str());
+  PetscCheck(WriteMarkerPolyData(dir_ + "/" + name, X, seed_time), PETSC_COMM_SELF,
+             PETSC_ERR_FILE_WRITE, "%s", WriteFailure(dir_ + "/" + name, errno).c_str());
+  markers_series_.Add(t, name);
+  PetscCheck(markers_series_.Write(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s",
+             WriteFailure(dir_ + "/markers.pvd", errno).c_str());
   PetscFunctionReturn(0);
 }
 
@@ -197,8 +258,8 @@ PetscErrorCode RunOutput::WriteFluid(PetscInt step, PetscReal t, const Grid &gri
   PetscCall(WriteFluidFields(grid, u, p, dir_, "fluid_" + std::to_string(step), &name));
   if (rank_ == 0) {
     fluid_series_.Add(t, name);
-    PetscCheck(fluid_series_.Write(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
-               "cannot write %s/fluid.pvd", dir_.c_str());
+    PetscCheck(fluid_series_.Write(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s",
+               WriteFailure(dir_ + "/fluid.pvd", errno).c_str());
   }
   PetscFunctionReturn(0);
 }
@@ -208,6 +269,8 @@ PetscErrorCode RunOutput::WriteDiagnostics(PetscInt step, PetscReal t,
                                            const std::vector<RodLoads> &loads,
                                            const std::vector<RodVelocities> &velocities) {
   PetscFunctionBeginUser;
+  // Where this output's rows start, to cut a file back to when a row cannot be written whole.
+  const long rods_end = std::ftell(rods_csv_), pairs_end = pairs_csv_ ? std::ftell(pairs_csv_) : 0;
   for (size_t r = 0; r < nodes.size(); ++r) {
     const RodParams &rod = rods_->rods[r];
     const size_t M = nodes[r].size();
@@ -217,11 +280,10 @@ PetscErrorCode RunOutput::WriteDiagnostics(PetscInt step, PetscReal t,
     const double torque = -loads[r].n[0].dot(axis);
     const double power = torque * rod.motor->AngularVelocity(t).dot(axis) + 0.0; // no -0
     const HelicalWave w = MeasureHelicalWave(nodes[r].X, velocities[r].V, M / 2, M - 1);
-    PetscCall(PetscFPrintf(PETSC_COMM_SELF, rods_csv_,
-                           "%" PetscInt_FMT ",%.9e,%zu,%.6e,%.6e,%.9e,%.9e,%.9e,%.6e,%.6e,%.6e\n",
-                           step, (double)t, r, s.stretch, std::max(s.shear1, s.shear2),
-                           ElasticEnergy(rod.material, rod.ds, nodes[r]), torque, power, w.radius,
-                           w.pitch, w.speed));
+    std::fprintf(rods_csv_, "%" PetscInt_FMT ",%.9e,%zu,%.6e,%.6e,%.9e,%.9e,%.9e,%.6e,%.6e,%.6e\n",
+                 step, (double)t, r, s.stretch, std::max(s.shear1, s.shear2),
+                 ElasticEnergy(rod.material, rod.ds, nodes[r]), torque, power, w.radius, w.pitch,
+                 w.speed);
   }
   size_t pair = 0;
   for (size_t a = 0; a < nodes.size(); ++a)
@@ -235,20 +297,31 @@ PetscErrorCode RunOutput::WriteDiagnostics(PetscInt step, PetscReal t,
       // Unwrap: continue from the previous output by the nearest multiple of 2 pi.
       const double two_pi = 2 * std::acos(-1.0);
       tip_phase_[pair] = phase + two_pi * std::round((tip_phase_[pair] - phase) / two_pi);
-      PetscCall(PetscFPrintf(PETSC_COMM_SELF, pairs_csv_,
-                             "%" PetscInt_FMT ",%.9e,%zu,%zu,%.6e,%.6e,%.6e\n", step, (double)t, a,
-                             b, DistalSeparation(nodes[a].X, nodes[b].X),
-                             LinkingNumber(nodes[a].X, nodes[b].X), tip_phase_[pair]));
+      std::fprintf(pairs_csv_, "%" PetscInt_FMT ",%.9e,%zu,%zu,%.6e,%.6e,%.6e\n", step, (double)t,
+                   a, b, DistalSeparation(nodes[a].X, nodes[b].X),
+                   LinkingNumber(nodes[a].X, nodes[b].X), tip_phase_[pair]);
     }
-  std::fflush(rods_csv_);
-  if (pairs_csv_) std::fflush(pairs_csv_);
+  for (auto [f, end, name] : {std::make_tuple(rods_csv_, rods_end, "rods.csv"),
+                              std::make_tuple(pairs_csv_, pairs_end, "pairs.csv")}) {
+    if (!f) continue;
+    errno = 0;
+    if (std::fflush(f) == 0 && !std::ferror(f)) continue;
+    const int err = errno ? errno : EIO;
+    if (ftruncate(fileno(f), end) == 0) std::clearerr(f);
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s",
+            WriteFailure(dir_ + "/" + name, err).c_str());
+  }
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode RunOutput::Close() {
   PetscFunctionBeginUser;
-  if (rods_csv_) PetscCall(PetscFClose(PETSC_COMM_SELF, rods_csv_));
-  if (pairs_csv_) PetscCall(PetscFClose(PETSC_COMM_SELF, pairs_csv_));
+  for (auto [f, name] :
+       {std::make_pair(rods_csv_, "rods.csv"), std::make_pair(pairs_csv_, "pairs.csv")}) {
+    errno = 0;
+    PetscCheck(!f || std::fclose(f) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s",
+               WriteFailure(dir_ + "/" + name, errno ? errno : EIO).c_str());
+  }
   rods_csv_ = pairs_csv_ = nullptr;
   PetscFunctionReturn(0);
 }

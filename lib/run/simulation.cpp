@@ -7,9 +7,24 @@
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <map>
 #include <sstream>
 
 namespace flagella {
+
+namespace {
+
+// The signal that asks the run to stop (set by the handler, read after each step).
+volatile std::sig_atomic_t requested_signal = 0;
+
+void RequestStop(int signal) {
+  requested_signal = signal;
+}
+
+} // namespace
 
 PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscFunctionBeginUser;
@@ -51,6 +66,9 @@ PetscErrorCode Simulation::ReadOptions() {
   PetscCall(PetscOptionsReal(
       "-checkpoint_interval", "Simulated time between HDF5 checkpoints (s); 0 for none",
       "Simulation", params_.checkpoint_interval, &params_.checkpoint_interval, nullptr));
+  PetscCall(PetscOptionsInt(
+      "-checkpoint_keep", "Keep only the latest N checkpoints in -output_dir; 0 keeps all",
+      "Simulation", params_.checkpoint_keep, &params_.checkpoint_keep, nullptr));
   PetscCall(PetscOptionsString("-restart", "Continue the run from this checkpoint file",
                                "Simulation", restart, restart, sizeof(restart), nullptr));
   PetscCall(PetscOptionsBool("-output_fluid",
@@ -67,6 +85,9 @@ PetscErrorCode Simulation::ReadOptions() {
   PetscCheck(params_.checkpoint_interval >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-checkpoint_interval must be non-negative (s), got %g",
              (double)params_.checkpoint_interval);
+  PetscCheck(params_.checkpoint_keep >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-checkpoint_keep must be non-negative (0 keeps all), got %" PetscInt_FMT,
+             params_.checkpoint_keep);
   PetscCheck(params_.rods >= 1, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-rods must be at least 1, got %" PetscInt_FMT, params_.rods);
   PetscCheck(params_.output_interval > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
@@ -261,6 +282,13 @@ PetscErrorCode Simulation::PostStep(TS ts) {
   if (sim->markers_.Enabled() && !sim->Stopped())
     PetscCall(sim->markers_.Move(sim->grid_, (int)sim->coupling_params_.kernel_width,
                                  sim->coupling_.FluidVelocity(), t, t - sim->t_prev_));
+  // A signal stops every rank after the same step.
+  int signal = requested_signal;
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &signal, 1, MPI_INT, MPI_MAX, sim->comm_));
+  if (signal && !sim->Stopped()) {
+    sim->signal_ = signal;
+    sim->stop_reason_ = std::string("interrupted by ") + (signal == SIGINT ? "SIGINT" : "SIGTERM");
+  }
   if (sim->Stopped()) PetscCall(TSSetConvergedReason(ts, TS_CONVERGED_USER));
   PetscFunctionReturn(0);
 }
@@ -367,6 +395,7 @@ PetscErrorCode Simulation::WriteOutput(PetscInt step, PetscReal t, Vec Y) {
     PetscFunctionBeginUser;
     PetscCall(OutputLoads(t, Y));
     PetscCall(output_.WriteRods(step, t, nodes_, loads_, velocities_));
+    last_output_step_ = step;
     if (markers_.Enabled())
       PetscCall(output_.WriteMarkers(step, t, markers_.Positions(), markers_.SeedTimes()));
     if (params_.output_fluid) {
@@ -405,7 +434,28 @@ PetscErrorCode Simulation::WriteCheckpoint(PetscInt step, PetscReal t, PetscReal
   c.marker_seed_time = markers_.SeedTimes();
   const std::string path = params_.output_dir + "/checkpoint_" + std::to_string(step) + ".h5";
   PetscCall(CheckpointWrite(comm_, path, c));
+  PruneCheckpoints(step);
   PetscFunctionReturn(0);
+}
+
+void Simulation::PruneCheckpoints(PetscInt written) {
+  PetscMPIInt rank;
+  MPI_Comm_rank(comm_, &rank);
+  if (params_.checkpoint_keep == 0 || rank != 0) return;
+  std::map<long long, std::filesystem::path> found; // by step
+  std::error_code ec;
+  for (const auto &entry : std::filesystem::directory_iterator(params_.output_dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    const size_t digits = name.size() - std::strlen("checkpoint_.h5");
+    if (name.size() > 14 && name.rfind("checkpoint_", 0) == 0 &&
+        name.compare(name.size() - 3, 3, ".h5") == 0 &&
+        name.find_first_not_of("0123456789", 11) == 11 + digits)
+      found.emplace(std::stoll(name.substr(11, digits)), entry.path());
+  }
+  found.erase(written);
+  PetscInt others = params_.checkpoint_keep - 1; // besides the one just written
+  for (auto it = found.rbegin(); it != found.rend(); ++it)
+    if (others-- <= 0) std::filesystem::remove(it->second, ec);
 }
 
 // The header's checks against the options, then the data.
@@ -464,7 +514,19 @@ PetscErrorCode Simulation::ReadCheckpoint(const std::string &path) {
 PetscErrorCode Simulation::Run() {
   PetscFunctionBeginUser;
   if (help_only_) PetscFunctionReturn(0);
+  PetscCall(TSGetStepNumber(ts_, &run_step0_));
+  PetscCall(TSGetTime(ts_, &run_t0_));
+  run_wall0_ = MPI_Wtime();
+  // SA_RESETHAND: the handler runs once, so a second signal kills the run as usual.
+  struct sigaction stop = {}, old_term, old_int;
+  stop.sa_handler = RequestStop;
+  stop.sa_flags = SA_RESETHAND | SA_RESTART;
+  sigemptyset(&stop.sa_mask);
+  sigaction(SIGTERM, &stop, &old_term);
+  sigaction(SIGINT, &stop, &old_int);
   PetscCall(TSSolve(ts_, Y_));
+  sigaction(SIGTERM, &old_term, nullptr);
+  sigaction(SIGINT, &old_int, nullptr);
   TSConvergedReason reason;
   PetscCall(TSGetConvergedReason(ts_, &reason));
   if (reason < 0 && !Stopped()) {
@@ -476,21 +538,43 @@ PetscErrorCode Simulation::Run() {
            "-ts_max_snes_failures -1)";
     stop_reason_ = msg.str();
   }
-  if (Stopped()) {
+  PetscInt step;
+  PetscReal t, dt;
+  PetscCall(TSGetStepNumber(ts_, &step));
+  PetscCall(TSGetTime(ts_, &t));
+  PetscCall(TSGetTimeStep(ts_, &dt));
+  if (signal_) {
+    // The step in progress completed: its state is good.
+    PetscCall(PetscPrintf(comm_, "flagella: %s after step %" PetscInt_FMT ", t = %g s\n",
+                          stop_reason_.c_str(), step, (double)t));
+    PetscCall(WriteCheckpoint(step, t, dt, Y_));
+    PetscCall(Summarize("stopped", step, t, true));
+  } else if (Stopped()) {
     PetscCall(PetscPrintf(comm_, "flagella: %s\n", stop_reason_.c_str()));
     PetscCall(WriteCheckpoint(step_prev_, t_prev_, dt_prev_, Y_prev_));
-    PetscCall(output_.WriteStatus("stopped", stop_reason_, step_prev_, t_prev_, true));
-    PetscCall(PetscPrintf(comm_,
-                          "flagella: the last stable state (step %" PetscInt_FMT
-                          ", t = %g s) is in %s/checkpoint_%" PetscInt_FMT ".h5\n",
-                          step_prev_, (double)t_prev_, params_.output_dir.c_str(), step_prev_));
+    PetscCall(Summarize("stopped", step_prev_, t_prev_, true));
   } else {
-    PetscInt step;
-    PetscReal t;
-    PetscCall(TSGetStepNumber(ts_, &step));
-    PetscCall(TSGetTime(ts_, &t));
-    PetscCall(output_.WriteStatus("finished", "", step, t, false));
+    if (last_output_step_ != step) PetscCall(WriteOutput(step, t, Y_)); // the final state
+    PetscCall(Summarize("finished", step, t, false));
   }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::Summarize(const char *status, PetscInt step, PetscReal t,
+                                     bool checkpoint) {
+  PetscFunctionBeginUser;
+  const PetscInt steps = step - run_step0_;
+  const double wall = MPI_Wtime() - run_wall0_, mean_dt = steps > 0 ? (t - run_t0_) / steps : 0;
+  const std::string &dir = output_.Directory();
+  std::ostringstream msg;
+  msg << "flagella: " << status;
+  if (Stopped()) msg << " (" << stop_reason_ << ")";
+  msg.precision(6);
+  msg << " at step " << step << ", t = " << t << " s\n  " << steps << " steps from t = " << run_t0_
+      << " s, mean dt " << mean_dt << " s, wall time " << wall << " s\n  output in " << dir << "\n";
+  if (checkpoint) msg << "  continue with -restart " << dir << "/checkpoint_" << step << ".h5\n";
+  PetscCall(PetscPrintf(comm_, "%s", msg.str().c_str()));
+  PetscCall(output_.WriteStatus(status, stop_reason_, step, t, checkpoint, steps, wall, mean_dt));
   PetscFunctionReturn(0);
 }
 

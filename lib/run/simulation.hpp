@@ -17,7 +17,10 @@
 // preconditioner). With no fluid, L is all of G.
 // After each step the quaternions are renormalized and the motor nodes imposed; a step that
 // produces a non-finite value, or a strain above -max_strain, stops the run with the checkpoint
-// of its last stable state.
+// of its last stable state. SIGTERM or SIGINT stops it after the step in progress with the
+// checkpoint of that step (a second signal kills it). A run that finishes writes its final
+// state if that is not an output time, and every run ends with a summary on stdout and in
+// status.json.
 #pragma once
 
 #include "ib/coupling.hpp"
@@ -38,6 +41,7 @@ struct SimulationParams {
   PetscReal output_interval = 1e-3; // simulated s between outputs
   PetscReal max_strain = 0.05;
   PetscReal checkpoint_interval = 0; // simulated s between checkpoints; 0: none
+  PetscInt checkpoint_keep = 0;      // checkpoints kept in output_dir, the latest; 0: all
   PetscBool output_fluid = PETSC_FALSE;
   std::string restart; // checkpoint file to continue from
   PetscBool allow_unused = PETSC_FALSE;
@@ -48,11 +52,13 @@ public:
   // Reads every option, validates it, and builds the run (no output is written yet).
   PetscErrorCode Setup(MPI_Comm comm);
   // Integrates to -ts_max_time, writing output. Returns 0 also when the run stopped on an
-  // instability; Stopped() then tells why.
+  // instability or a signal; Stopped() then tells why.
   PetscErrorCode Run();
   PetscErrorCode Destroy();
 
   bool Stopped() const { return !stop_reason_.empty(); }
+  // The program's exit code: 0 finished, 2 stopped as unstable, 128 + the signal interrupted.
+  int ExitCode() const { return signal_ ? 128 + signal_ : Stopped() ? 2 : 0; }
   const std::string &StopReason() const { return stop_reason_; }
   const RodSet &Rods() const { return rods_; }
   Vec State() const { return Y_; }
@@ -78,6 +84,10 @@ private:
   // The loads and velocities of the rods at Y for output (nodes_, loads_, velocities_).
   PetscErrorCode OutputLoads(PetscReal t, Vec Y);
   PetscErrorCode WriteCheckpoint(PetscInt step, PetscReal t, PetscReal dt, Vec Y);
+  // Removes all checkpoints of output_dir but the -checkpoint_keep latest and `written`.
+  void PruneCheckpoints(PetscInt written);
+  // The summary of the run on stdout and in status.json.
+  PetscErrorCode Summarize(const char *status, PetscInt step, PetscReal t, bool checkpoint);
   PetscErrorCode ReadCheckpoint(const std::string &path);
 
   MPI_Comm comm_ = MPI_COMM_NULL;
@@ -106,6 +116,12 @@ private:
   PetscReal t_prev_ = 0, dt_prev_ = 0;
   PetscInt step_prev_ = 0;
   std::string stop_reason_;
+  int signal_ = 0; // SIGTERM or SIGINT that stopped the run
+  PetscInt last_output_step_ = -1;
+  // Where this process's time stepping started.
+  PetscInt run_step0_ = 0;
+  PetscReal run_t0_ = 0;
+  double run_wall0_ = 0;
   PetscBool help_only_ = PETSC_FALSE;
   // Wall clock and step of the first monitored step (0, or the step of a -restart).
   double wall_start_ = 0, wall_last_progress_ = 0;
