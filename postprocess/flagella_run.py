@@ -3,8 +3,11 @@
 flagella writes OUTPUT_DIR/status.json: {"status": "running", ...} at the start and, at the
 end, {"status": "finished" | "stopped", "reason": the stop message ("" when finished),
 "step": int, "time": s, "checkpoint": file name in OUTPUT_DIR of the checkpoint of the last
-stable state, or null}. A run that stopped itself (unstable, or a step failed) exits with 2,
-one that finished with 0; a run that died otherwise leaves "running" and a non-zero exit.
+stable state, or null, "steps_taken", "wall_time" (s), "mean_dt" (s), "output_dir"}. A run
+that stopped itself (unstable, or a step failed) exits with 2, one that finished with 0; one
+stopped by SIGTERM or SIGINT says "stopped" (reason "interrupted by SIGTERM") and exits with
+128 + the signal, which run() counts as a failure; a run that died otherwise leaves "running"
+and a non-zero exit.
 
     import flagella_run
     run = flagella_run.run([flagella, "-options_file", scene, "-output_dir", out], out)

@@ -49,15 +49,19 @@ def plot_rods(axes, rods):
         ax_energy.plot(t, row["energy"], color=color, label=f"rod {r}")
         ax_torque.plot(t, row["motor_torque"], color=color, label=f"rod {r}")
         ax_wave.plot(t, row["wave_speed"], color=color, label=f"rod {r}")
-    ax_strain.axhline(STRAIN_BOUND, color="gray", ls=":", label="bound 0.003")
+    ax_strain.axhline(STRAIN_BOUND, color="gray", ls=":", label="bound 0.003 (Lim & Peskin)")
     ax_strain.set_yscale("log")
-    ax_torque.axhline(0, color="gray", lw=0.5)
-    ax_wave.axhline(0, color="gray", lw=0.5)
+    ax_torque.axhline(0, color="gray", lw=0.5, label="zero")
+    ax_wave.axhline(0, color="gray", lw=0.5, label="zero")
     ax_strain.set_xlim(ax_energy.get_xlim())  # the masked initial strains would shorten it
     ax_strain.set_title("max strain")
+    ax_strain.set_ylabel("strain")
     ax_energy.set_title("elastic energy (g um$^2$/s$^2$)")
+    ax_energy.set_ylabel("energy (g um$^2$/s$^2$)")
     ax_torque.set_title("motor torque (g um$^2$/s$^2$)")
+    ax_torque.set_ylabel("torque (g um$^2$/s$^2$)")
     ax_wave.set_title("wave speed (um/s), + away from motor")
+    ax_wave.set_ylabel("wave speed (um/s)")
 
 
 def plot_pairs(axes, pairs):
@@ -71,11 +75,14 @@ def plot_pairs(axes, pairs):
         ax_sep.plot(t, row["distal_separation"], color=color, label=label)
         ax_link.plot(t, row["linking_number"], color=color, label=label)
         ax_phase.plot(t, row["tip_phase"], color=color, label=label)
-    ax_link.axhline(0, color="gray", lw=0.5)
-    ax_phase.axhline(0, color="gray", lw=0.5)
+    ax_link.axhline(0, color="gray", lw=0.5, label="zero")
+    ax_phase.axhline(0, color="gray", lw=0.5, label="zero")
     ax_sep.set_title("distal separation (um)")
+    ax_sep.set_ylabel("separation (um)")
     ax_link.set_title("linking number")
+    ax_link.set_ylabel("linking number")
     ax_phase.set_title("tip phase difference (rad)")
+    ax_phase.set_ylabel("phase difference (rad)")
 
 
 def main():

@@ -2,7 +2,7 @@
 """Plots the shape of the rods of a flagella run: per rod, the helix radius and pitch and the
 signed speed of the helical wave (positive: away from the motor) over the distal half, from
 rods.csv (measured by the run, lib/rod/diagnostics.hpp), and from rods.pvd the free end against
-time and the centre lines at the last output.
+time and the centre lines at the last output. Times are in ms, as in plot_diagnostics.py.
 
     /usr/bin/python3 postprocess/plot_rods.py OUTPUT_DIR [-o FILE.png] [--title TITLE]
 """
@@ -63,7 +63,7 @@ def main():
     frames = read_series(args.directory)
     helix = read_helix(args.directory)
     rods = sorted(set(frames[0][2].tolist()))
-    times = np.array([f[0] for f in frames])
+    times = np.array([f[0] for f in frames]) * 1e3  # ms
     fig, axes = plt.subplots(2, 3, figsize=(14, 7.5))
     (ax_r, ax_p, ax_c), (ax_z, ax_xy, ax_3d) = axes
     ax_3d.remove()
@@ -72,24 +72,31 @@ def main():
         t, radius, pitch, wave = helix[r]
         tip = np.array([X[rod == r][-1] for _, X, rod in frames])
         label = f"rod {r}"
-        ax_r.plot(t, radius, label=label)
-        ax_p.plot(t, pitch, label=label)
-        ax_c.plot(t, wave, label=label)
+        ax_r.plot(t * 1e3, radius, label=label)
+        ax_p.plot(t * 1e3, pitch, label=label)
+        ax_c.plot(t * 1e3, wave, label=label)
         ax_z.plot(times, tip[:, 2], label=label)
         ax_xy.plot(tip[:, 0], tip[:, 1], label=label)
         X = frames[-1][1][frames[-1][2] == r]
         ax_3d.plot(X[:, 0], X[:, 1], X[:, 2], lw=2, label=label)
     ax_r.axhline(0.2067, color="gray", ls=":", label="rest helix (eq. 10)")
     ax_p.axhline(2.136, color="gray", ls=":", label="rest helix (eq. 10)")
-    ax_c.axhline(0, color="gray", lw=0.5)
-    for ax, title in [(ax_r, "helix radius (um)"), (ax_p, "helix pitch (um)"),
-                      (ax_c, "wave speed (um/s), + away from motor"), (ax_z, "height of free end (um)")]:
-        ax.set_xlabel("t (s)")
-        ax.set_title(title)
+    ax_c.axhline(0, color="gray", lw=0.5, label="zero")
+    for ax, title, unit in [(ax_r, "helix radius", "um"), (ax_p, "helix pitch", "um"),
+                            (ax_c, "wave speed, + away from motor", "um/s"),
+                            (ax_z, "height of free end", "um")]:
+        ax.set_xlabel("t (ms)")
+        ax.set_ylabel(f"{title.split(',')[0]} ({unit})")
+        ax.set_title(f"{title} ({unit})")
         ax.legend(fontsize=8)
     ax_xy.set_title("free end seen from above (um)")
+    ax_xy.set_xlabel("x (um)")
+    ax_xy.set_ylabel("y (um)")
     ax_xy.set_aspect("equal", "datalim")
-    ax_3d.set_title(f"centre lines at t = {times[-1]:.4g} s")
+    ax_xy.legend(fontsize=8)
+    ax_3d.set_title(f"centre lines at t = {times[-1]:.4g} ms")
+    for axis in "xyz":
+        getattr(ax_3d, f"set_{axis}label")(f"{axis} (um)")
     fig.suptitle(args.title or flagella_run.title(args.directory), fontsize=10)
     fig.tight_layout()
     out = args.output or os.path.join(args.directory, "rods.png")

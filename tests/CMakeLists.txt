@@ -121,6 +121,21 @@ add_test(NAME explicit_modes COMMAND bash ${PROJECT_SOURCE_DIR}/tests/explicit_m
   $<TARGET_FILE:explicit_modes> ${CMAKE_BINARY_DIR}/explicit_modes WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(bad_input blowup_stop restart_process explicit_modes PROPERTIES LABELS regression)
 
+# The run's files and how a run ends: a signal, -checkpoint_keep, the final state, the summary,
+# a reused output directory, a restart into a new one, zero velocity at t = 0, a full disk.
+add_test(NAME signal_stop COMMAND bash ${PROJECT_SOURCE_DIR}/tests/signal_test.sh
+  $<TARGET_FILE:flagella> ${CMAKE_BINARY_DIR}/signal_stop WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(signal_stop PROPERTIES LABELS regression TIMEOUT 180)
+foreach(case checkpoint_keep final_output summary reuse fresh_restart zero_velocity)
+  add_test(NAME run_files_${case} COMMAND bash ${PROJECT_SOURCE_DIR}/tests/run_files_test.sh
+    $<TARGET_FILE:flagella> ${CMAKE_BINARY_DIR}/run_files ${case}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(run_files_${case} PROPERTIES LABELS regression)
+endforeach()
+add_test(NAME full_disk COMMAND bash ${PROJECT_SOURCE_DIR}/tests/full_disk_test.sh
+  $<TARGET_FILE:flagella> ${CMAKE_BINARY_DIR}/full_disk WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(full_disk PROPERTIES LABELS regression SKIP_RETURN_CODE 77)
+
 flagella_add_executable(test_fluid_output test_fluid_output.cpp LINK flagella_io flagella_fluid VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOParallelXML)
 flagella_add_test(fluid_output EXE test_fluid_output LABELS unit)
 flagella_add_test(fluid_output_np2 EXE test_fluid_output NP 2 LABELS unit)

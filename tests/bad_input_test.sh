@@ -14,6 +14,8 @@ cases=0
 "$flagella" $base -ts_max_steps 4 -checkpoint_interval 4e-6 -output_dir "$work/good" >/dev/null 2>&1
 checkpoint=$(ls "$work"/good/checkpoint_*.h5 2>/dev/null | head -1)
 printf 'not an HDF5 file\n' > "$work/garbage.h5"
+[ -n "$checkpoint" ] && head -c 6000 "$checkpoint" > "$work/truncated.h5"
+mkdir -p "$work/directory.h5"
 
 check() { # expected-fragment arguments...
   local fragment=$1
@@ -57,7 +59,10 @@ check "a rod needs at least 3 nodes" -rod_ds 10
 check "Unknown option bogus for -fluid_model" -fluid_model bogus
 check "Unable to open options file" -options_file options/no_such_scene.opts
 check "-restart /no/such/file.h5: cannot read the file" -restart /no/such/file.h5
-check "garbage.h5" -restart "$work/garbage.h5"
+check "-restart $work/garbage.h5: checkpoint is truncated or not a flagella checkpoint" -restart "$work/garbage.h5"
+check "-restart $work/truncated.h5: checkpoint is truncated or not a flagella checkpoint" -restart "$work/truncated.h5"
+check "-restart $work/directory.h5: $work/directory.h5 is a directory" -restart "$work/directory.h5"
+check "-checkpoint_keep must be non-negative (0 keeps all), got -1" -checkpoint_keep -1
 check "cells in direction 0, -grid_n gives 64" -grid_n 64 -rod_ds 0.15625 -restart "$checkpoint"
 check "rods with" -rods 2 -rod1_motor_position 6,5,2 -restart "$checkpoint"
 check "options given but never used" -rod_lenght 2

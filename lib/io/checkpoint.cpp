@@ -6,6 +6,7 @@
 #include <hdf5.h>
 #include <petscviewerhdf5.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 
 #include <cerrno>
 #include <cstdio>
@@ -117,14 +118,20 @@ PetscErrorCode WriteFile(MPI_Comm comm, const std::string &path, const Checkpoin
   PetscFunctionReturn(0);
 }
 
-// Runs f with PETSc's errors (an HDF5 call that failed) returned quietly instead of printed.
+// Runs f with PETSc's errors (an HDF5 call that failed) returned instead of printed, and HDF5's
+// error stack not printed either.
 template <class F> PetscErrorCode Quietly(F &&f, PetscErrorCode *result, int *err) {
+  H5E_auto2_t handler;
+  void *data;
   PetscFunctionBeginUser;
+  H5Eget_auto2(H5E_DEFAULT, &handler, &data);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr));
   errno = 0;
   *result = f();
   *err = errno ? errno : EIO;
   PetscCall(PetscPopErrorHandler());
+  H5Eset_auto2(H5E_DEFAULT, handler, data);
   PetscFunctionReturn(0);
 }
 
@@ -138,7 +145,22 @@ PetscErrorCode CheckpointWrite(MPI_Comm comm, const std::string &path, const Che
   PetscFunctionBeginUser;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   PetscCall(Quietly([&] { return WriteFile(comm, tmp, c); }, &failed, &err));
-  if (failed && rank == 0) std::remove(tmp.c_str());
+  if (failed && rank == 0) {
+    std::remove(tmp.c_str());
+    // HDF5 does not keep the errno of a failed write: a disk with less room than the data (and
+    // 64 KiB for the metadata) was full.
+    PetscInt fluid = 0;
+    if (c.fluid_velocity) PetscCall(VecGetSize(c.fluid_velocity, &fluid));
+    const double need = 8.0 * (c.state.size() + c.tip_phase.size() + c.marker_positions.size() +
+                               c.marker_seed_time.size() + fluid) +
+                        65536;
+    const size_t slash = path.find_last_of('/');
+    struct statvfs fs;
+    if (statvfs(slash == std::string::npos ? "." : path.substr(0, slash).c_str(), &fs) == 0 &&
+        (double)fs.f_bavail * fs.f_frsize < need)
+      err = ENOSPC;
+  }
+  PetscCallMPI(MPI_Bcast(&err, 1, MPI_INT, 0, comm));
   PetscCheck(!failed, comm, PETSC_ERR_FILE_WRITE, "%s", WriteFailure(path, err).c_str());
   int renamed = 0;
   if (rank == 0) renamed = std::rename(tmp.c_str(), path.c_str()) == 0;

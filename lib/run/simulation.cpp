@@ -17,11 +17,17 @@ namespace flagella {
 
 namespace {
 
-// The signal that asks the run to stop (set by the handler, read after each step).
-volatile std::sig_atomic_t requested_signal = 0;
+// The signal that asks the run to stop (set by the handler, read after each step), and whether
+// SIGINT is caught (not when the run started with it ignored, as a background job).
+volatile std::sig_atomic_t requested_signal = 0, catch_sigint = 0;
 
+// Asks the run to stop; the default actions return, so that a second signal kills the run.
 void RequestStop(int signal) {
   requested_signal = signal;
+  struct sigaction action = {};
+  action.sa_handler = SIG_DFL;
+  sigaction(SIGTERM, &action, nullptr);
+  if (catch_sigint) sigaction(SIGINT, &action, nullptr);
 }
 
 } // namespace
@@ -29,6 +35,7 @@ void RequestStop(int signal) {
 PetscErrorCode Simulation::Setup(MPI_Comm comm) {
   PetscFunctionBeginUser;
   comm_ = comm;
+  run_wall0_ = MPI_Wtime();
   PetscCall(ReadOptions());
   PetscCall(SetupRods());
   PetscCall(SetupTimeStepper());
@@ -516,14 +523,14 @@ PetscErrorCode Simulation::Run() {
   if (help_only_) PetscFunctionReturn(0);
   PetscCall(TSGetStepNumber(ts_, &run_step0_));
   PetscCall(TSGetTime(ts_, &run_t0_));
-  run_wall0_ = MPI_Wtime();
-  // SA_RESETHAND: the handler runs once, so a second signal kills the run as usual.
   struct sigaction stop = {}, old_term, old_int;
   stop.sa_handler = RequestStop;
-  stop.sa_flags = SA_RESETHAND | SA_RESTART;
-  sigemptyset(&stop.sa_mask);
+  stop.sa_flags = SA_RESTART;
+  sigfillset(&stop.sa_mask);
+  sigaction(SIGINT, nullptr, &old_int);
+  catch_sigint = old_int.sa_handler != SIG_IGN;
   sigaction(SIGTERM, &stop, &old_term);
-  sigaction(SIGINT, &stop, &old_int);
+  if (catch_sigint) sigaction(SIGINT, &stop, nullptr);
   PetscCall(TSSolve(ts_, Y_));
   sigaction(SIGTERM, &old_term, nullptr);
   sigaction(SIGINT, &old_int, nullptr);
@@ -543,14 +550,10 @@ PetscErrorCode Simulation::Run() {
   PetscCall(TSGetStepNumber(ts_, &step));
   PetscCall(TSGetTime(ts_, &t));
   PetscCall(TSGetTimeStep(ts_, &dt));
-  if (signal_) {
-    // The step in progress completed: its state is good.
-    PetscCall(PetscPrintf(comm_, "flagella: %s after step %" PetscInt_FMT ", t = %g s\n",
-                          stop_reason_.c_str(), step, (double)t));
+  if (signal_) { // the step in progress completed: its state is good
     PetscCall(WriteCheckpoint(step, t, dt, Y_));
     PetscCall(Summarize("stopped", step, t, true));
   } else if (Stopped()) {
-    PetscCall(PetscPrintf(comm_, "flagella: %s\n", stop_reason_.c_str()));
     PetscCall(WriteCheckpoint(step_prev_, t_prev_, dt_prev_, Y_prev_));
     PetscCall(Summarize("stopped", step_prev_, t_prev_, true));
   } else {

@@ -118,7 +118,7 @@ private:
   std::string stop_reason_;
   int signal_ = 0; // SIGTERM or SIGINT that stopped the run
   PetscInt last_output_step_ = -1;
-  // Where this process's time stepping started.
+  // Where this process's time stepping started, and the wall clock at Setup.
   PetscInt run_step0_ = 0;
   PetscReal run_t0_ = 0;
   double run_wall0_ = 0;
