@@ -8,8 +8,10 @@ set -u
 flagella=$1
 work=$2
 rm -rf "$work" && mkdir -p "$work"
-base=(-options_file options/quick_single_ccw.opts -ts_dt 2e-6 -output_interval 1e-4
-      -ts_max_time 2e-3 -fft_wisdom "$work/wisdom")
+# An output at every step, so that the signal always stops the run at an output step (whose
+# output uses the velocities of the step's last right-hand side).
+base=(-options_file options/quick_single_ccw.opts -ts_dt 2e-6 -output_interval 2e-6
+      -ts_max_time 1e-3 -fft_wisdom "$work/wisdom")
 fail() { echo "FAIL: $*"; exit 1; }
 # Waits until the run in $1 has written output after t = 0 (so it is stepping).
 wait_stepping() {
@@ -34,7 +36,7 @@ checkpoint=$(/usr/bin/python3 - "$work/split" <<'PY'
 import json, os, sys
 s = json.load(open(os.path.join(sys.argv[1], "status.json")))
 assert s["status"] == "stopped" and s["reason"] == "interrupted by SIGTERM", s
-assert s["checkpoint"] == f"checkpoint_{s['step']}.h5" and 0 < s["step"] < 1000, s
+assert s["checkpoint"] == f"checkpoint_{s['step']}.h5" and 0 < s["step"] < 500, s
 print(os.path.join(sys.argv[1], s["checkpoint"]))
 PY
 ) || fail "status.json"

@@ -6,6 +6,7 @@
 #include "rod/diagnostics.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <csignal>
 #include <cstring>
@@ -21,13 +22,17 @@ namespace {
 // SIGINT is caught (not when the run started with it ignored, as a background job).
 volatile std::sig_atomic_t requested_signal = 0, catch_sigint = 0;
 
-// Asks the run to stop; the default actions return, so that a second signal kills the run.
+std::atomic<int> signals_received{0};
+
+// Asks the run to stop; the default actions return, so that a second signal kills the run (also
+// one that another thread receives before they are back).
 void RequestStop(int signal) {
-  requested_signal = signal;
   struct sigaction action = {};
   action.sa_handler = SIG_DFL;
   sigaction(SIGTERM, &action, nullptr);
   if (catch_sigint) sigaction(SIGINT, &action, nullptr);
+  if (signals_received.fetch_add(1) > 0) std::raise(signal);
+  requested_signal = signal;
 }
 
 } // namespace
@@ -338,18 +343,7 @@ PetscErrorCode Simulation::Monitor(TS ts, PetscInt step, PetscReal t, Vec Y, voi
     sim->step_start_ = step;
     sim->wall_start_ = sim->wall_last_progress_ = wall;
   }
-  if (t >= sim->next_output_ - 1e-9 * sim->params_.output_interval) {
-    PetscCall(sim->WriteOutput(step, t, Y));
-    while (sim->next_output_ <= t + 1e-9 * sim->params_.output_interval)
-      sim->next_output_ += sim->params_.output_interval;
-  }
-  const PetscReal every = sim->params_.checkpoint_interval;
-  if (every > 0 && step > 0 && t >= sim->next_checkpoint_ - 1e-9 * every) {
-    while (sim->next_checkpoint_ <= t + 1e-9 * every) sim->next_checkpoint_ += every;
-    PetscReal dt;
-    PetscCall(TSGetTimeStep(ts, &dt));
-    PetscCall(sim->WriteCheckpoint(step, t, dt, Y));
-  }
+  PetscCall(sim->WriteDue(step, t, Y));
   if (step > sim->step_start_ && wall - sim->wall_last_progress_ >= 5) {
     PetscReal dt, t_max;
     PetscCall(TSGetTimeStep(ts, &dt));
@@ -362,6 +356,23 @@ PetscErrorCode Simulation::Monitor(TS ts, PetscInt step, PetscReal t, Vec Y, voi
                           step, (double)t, (double)dt, 100 * t / t_max, per_step, eta,
                           sim->max_strain_));
     sim->wall_last_progress_ = wall;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Simulation::WriteDue(PetscInt step, PetscReal t, Vec Y) {
+  PetscFunctionBeginUser;
+  if (t >= next_output_ - 1e-9 * params_.output_interval) {
+    PetscCall(WriteOutput(step, t, Y));
+    while (next_output_ <= t + 1e-9 * params_.output_interval)
+      next_output_ += params_.output_interval;
+  }
+  const PetscReal every = params_.checkpoint_interval;
+  if (every > 0 && step > 0 && t >= next_checkpoint_ - 1e-9 * every) {
+    while (next_checkpoint_ <= t + 1e-9 * every) next_checkpoint_ += every;
+    PetscReal dt;
+    PetscCall(TSGetTimeStep(ts_, &dt));
+    PetscCall(WriteCheckpoint(step, t, dt, Y));
   }
   PetscFunctionReturn(0);
 }
@@ -550,7 +561,11 @@ PetscErrorCode Simulation::Run() {
   PetscCall(TSGetStepNumber(ts_, &step));
   PetscCall(TSGetTime(ts_, &t));
   PetscCall(TSGetTimeStep(ts_, &dt));
-  if (signal_) { // the step in progress completed: its state is good
+  if (signal_) {
+    // The step in progress completed: its state is good, and what the monitor would write
+    // after it is written now (with the velocities of its last right-hand side, which a
+    // restart would not have).
+    PetscCall(WriteDue(step, t, Y_));
     PetscCall(WriteCheckpoint(step, t, dt, Y_));
     PetscCall(Summarize("stopped", step, t, true));
   } else if (Stopped()) {

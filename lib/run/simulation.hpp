@@ -80,6 +80,8 @@ private:
   static PetscErrorCode PostStep(TS ts);
   static PetscErrorCode Monitor(TS ts, PetscInt step, PetscReal t, Vec Y, void *ctx);
   PetscErrorCode CheckState(PetscInt step, PetscReal t, Vec Y);
+  // The output and the checkpoint due at (step, t), if any.
+  PetscErrorCode WriteDue(PetscInt step, PetscReal t, Vec Y);
   PetscErrorCode WriteOutput(PetscInt step, PetscReal t, Vec Y);
   // The loads and velocities of the rods at Y for output (nodes_, loads_, velocities_).
   PetscErrorCode OutputLoads(PetscReal t, Vec Y);
