@@ -88,16 +88,16 @@ int main(int argc, char **argv) {
   PetscCall(PetscInitialize(&argc, &argv, nullptr, help));
   PetscCall(PetscPushErrorHandler(OneLineErrorHandler, nullptr));
   PetscErrorCode ierr;
-  bool stopped = false;
+  int code = 0;
   {
     flagella::Simulation sim;
     ierr = sim.Setup(PETSC_COMM_WORLD);
     if (!ierr) ierr = sim.Run();
-    stopped = sim.Stopped();
+    code = sim.ExitCode();
     if (!ierr) ierr = sim.Destroy();
   }
   PetscCall(PetscPopErrorHandler());
   PetscCall(PetscFinalize());
   MPI_Finalize();
-  return ierr ? (int)ierr : stopped ? 2 : 0;
+  return ierr ? (int)ierr : code;
 }

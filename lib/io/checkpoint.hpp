@@ -10,8 +10,8 @@
 //   /rod_parameters    per rod: length, a1, a2, a3, b1, b2, b3, kappa1, kappa2, tau (signed)
 // Checkpoints written before domain_length, fluid_model and /rod_parameters existed are read
 // with those unknown (domain_length 0, fluid_model -1, rod_parameters empty).
-// A checkpoint is written as <path>.tmp and renamed when complete, so a crash never leaves a
-// truncated checkpoint under its final name.
+// A checkpoint is written as <path>.tmp and renamed when complete, so a crash or a full disk
+// ("no space left writing PATH") never leaves a truncated checkpoint under its final name.
 #pragma once
 
 #include <petscvec.h>
@@ -36,8 +36,9 @@ struct Checkpoint {
 };
 
 PetscErrorCode CheckpointWrite(MPI_Comm comm, const std::string &path, const Checkpoint &c);
-// The header of the checkpoint at path (an error names an unreadable file or one that is not
-// a checkpoint).
+// The header of the checkpoint at path. The errors say "-restart PATH: cannot read the file",
+// "PATH is a directory", or "checkpoint is truncated or not a flagella checkpoint" (also of
+// CheckpointReadData), not HDF5's words.
 PetscErrorCode CheckpointReadHeader(MPI_Comm comm, const std::string &path, Checkpoint &c);
 // The data of the checkpoint at path, the sizes given by c's state and header: state.size()
 // values of /rods, tip_phase.size() of /tip_phase, and the markers of the header.
