@@ -82,7 +82,7 @@ void IBCoupling::ComputeLoads(double t, std::vector<RodNodes> &nodes,
   for (size_t r = 0; r < nodes.size(); ++r) {
     const RodParams &rod = rods_->rods[r];
     nodes[r].X[0] = rod.motor_position;
-    nodes[r].q[0] = rod.motor->Orientation(t);
+    nodes[r].q[0] = rod.motor->NodeTriad(t, nodes[r].q[0]);
   }
   loads.resize(nodes.size());
   for (size_t r = 0; r < nodes.size(); ++r) {
@@ -158,7 +158,7 @@ PetscErrorCode IBCoupling::InterpolateAtNodes(const std::vector<RodNodes> &nodes
   PetscFunctionReturn(0);
 }
 
-// The slip law (eq. 21, 23) on U_, W_ and the loads, and the motor nodes' prescribed motion.
+// The slip law (eq. 21, 23) on U_, W_ and the loads, and the motor nodes' motion (motor.hpp).
 void IBCoupling::SlipAndMotor(double t, const std::vector<RodNodes> &nodes,
                               std::vector<RodVelocities> &velocities) const {
   velocities.resize(nodes.size());
@@ -174,7 +174,12 @@ void IBCoupling::SlipAndMotor(double t, const std::vector<RodNodes> &nodes,
       vel.Omega[k] = W_[j] + loads_[r].n[k].dot(D3) * D3 / (params_.beta * rod.ds);
     }
     vel.V[0].setZero();
-    vel.Omega[0] = rod.motor->AngularVelocity(t);
+    const Motor &motor = *rod.motor;
+    const Eigen::Vector3d &a = motor.Axis();
+    vel.Omega[0] = motor.Prescribed() ? motor.AngularVelocity(t)
+                                      : motor.NodeRate(-loads_[r].n[0].dot(a), vel.Omega[1].dot(a),
+                                                       params_.beta * rod.ds) *
+                                            a;
   }
 }
 

@@ -11,7 +11,8 @@
 //   interpolate U_k, W_k from u (eq. 21-22)
 //   slip       dX_k/dt = U_k + f_k / (alpha ds)                               (eq. 21)
 //              omega_k = W_k + (n_k . D3_k) D3_k / (beta ds)                   (eq. 23)
-//   motor      dX_0/dt = 0, omega_0 = the motor's angular velocity            (eq. 5-8)
+//   motor      dX_0/dt = 0, omega_0 = the motor's angular velocity (eq. 5-8), or for a
+//              load-dependent law the rate of motor.hpp about the axis
 // with f_k, n_k the total loads the rod applies to the fluid (it moves in the direction it
 // pushes). Quaternions follow q' = 1/2 (0, omega) q.
 #pragma once
@@ -59,7 +60,8 @@ public:
   // The largest range of the laws that act BetweenRods (0: none).
   double ContactRange() const;
 
-  // Loads of every registered law at time t (motor nodes set from their motors first).
+  // Loads of every registered law at time t (motor nodes set from their motors first: the
+  // prescribed triad, or the state's angle about the axis).
   void ComputeLoads(double t, std::vector<RodNodes> &nodes, std::vector<RodLoads> &loads);
   // The same for the nodes as they are (the motor nodes too), the loads of the laws that act
   // BetweenRods in `between` and the others in `loads`.

@@ -105,6 +105,9 @@ PetscErrorCode WriteFile(MPI_Comm comm, const std::string &path, const Checkpoin
   if (!c.tip_phase.empty())
     PetscCall(WriteRootArray(viewer, comm, "tip_phase", c.tip_phase.data(),
                              (PetscInt)c.tip_phase.size()));
+  if (!c.motor_angle.empty())
+    PetscCall(WriteRootArray(viewer, comm, "motor_angle", c.motor_angle.data(),
+                             (PetscInt)c.motor_angle.size()));
   if (c.fluid_velocity) {
     PetscCall(PetscObjectSetName((PetscObject)c.fluid_velocity, "fluid_velocity"));
     PetscCall(VecView(c.fluid_velocity, viewer));
@@ -161,8 +164,8 @@ PetscErrorCode CheckpointWrite(MPI_Comm comm, const std::string &path, const Che
     // 64 KiB for the metadata) was full.
     PetscInt fluid = 0;
     if (c.fluid_velocity) PetscCall(VecGetSize(c.fluid_velocity, &fluid));
-    const double need = 8.0 * (c.state.size() + c.tip_phase.size() + c.marker_positions.size() +
-                               c.marker_seed_time.size() + fluid) +
+    const double need = 8.0 * (c.state.size() + c.tip_phase.size() + c.motor_angle.size() +
+                               c.marker_positions.size() + c.marker_seed_time.size() + fluid) +
                         65536;
     const size_t slash = path.find_last_of('/');
     struct statvfs fs;
@@ -210,6 +213,12 @@ PetscErrorCode ReadData(MPI_Comm comm, const std::string &path, Checkpoint &c) {
   if (!c.tip_phase.empty())
     PetscCall(
         ReadRootArray(viewer, comm, "tip_phase", c.tip_phase.data(), (PetscInt)c.tip_phase.size()));
+  PetscBool has;
+  PetscCall(PetscViewerHDF5HasDataset(viewer, "/motor_angle", &has));
+  if (!has) c.motor_angle.clear();
+  if (!c.motor_angle.empty())
+    PetscCall(ReadRootArray(viewer, comm, "motor_angle", c.motor_angle.data(),
+                            (PetscInt)c.motor_angle.size()));
   if (c.fluid_velocity) {
     PetscCall(PetscObjectSetName((PetscObject)c.fluid_velocity, "fluid_velocity"));
     PetscCall(VecLoad(c.fluid_velocity, viewer));

@@ -1,6 +1,7 @@
 // Checkpoints of a run: one HDF5 file per checkpoint (PETSc's HDF5 viewer), holding
 //   /rods              the Lagrangian state Vec (rod.hpp layout), written by rank 0
 //   /tip_phase         the unwrapped tip phase of every pair (when there are two or more rods)
+//   /motor_angle       the unwrapped motor angle of every rod (rad)
 //   /fluid_velocity    the face velocity of a fluid model that carries one (Navier-Stokes)
 //   /markers           the tracer markers' positions x0,y0,z0,x1,... (when there are markers)
 //   /marker_seed_time  their seeding times
@@ -8,8 +9,9 @@
 //   markers, marker_seedings, grid_n0, grid_n1, grid_n2 (0 without a grid), domain_length0..2
 //   (um), fluid_model (the FluidModelType), and options (the resolved options database as text)
 //   /rod_parameters    per rod: length, a1, a2, a3, b1, b2, b3, kappa1, kappa2, tau (signed)
-// Checkpoints written before domain_length, fluid_model and /rod_parameters existed are read
-// with those unknown (domain_length 0, fluid_model -1, rod_parameters empty).
+// Checkpoints written before domain_length, fluid_model, /rod_parameters and /motor_angle
+// existed are read with those unknown (domain_length 0, fluid_model -1, rod_parameters and
+// motor_angle empty).
 // A checkpoint is written as <path>.tmp and renamed when complete, so a crash or a full disk
 // ("no space left writing PATH") never leaves a truncated checkpoint under its final name.
 #pragma once
@@ -31,7 +33,8 @@ struct Checkpoint {
   PetscInt fluid_model = -1;
   static constexpr int kRodParameters = 10;
   // The data, on every rank.
-  std::vector<PetscScalar> state, tip_phase, marker_positions, marker_seed_time, rod_parameters;
+  std::vector<PetscScalar> state, tip_phase, marker_positions, marker_seed_time, rod_parameters,
+      motor_angle;
   Vec fluid_velocity = nullptr; // written, or read into, when not null (not owned)
 };
 
@@ -41,7 +44,8 @@ PetscErrorCode CheckpointWrite(MPI_Comm comm, const std::string &path, const Che
 // CheckpointReadData), not HDF5's words.
 PetscErrorCode CheckpointReadHeader(MPI_Comm comm, const std::string &path, Checkpoint &c);
 // The data of the checkpoint at path, the sizes given by c's state and header: state.size()
-// values of /rods, tip_phase.size() of /tip_phase, and the markers of the header.
+// values of /rods, tip_phase.size() of /tip_phase, motor_angle.size() of /motor_angle (emptied
+// if the file has none), and the markers of the header.
 PetscErrorCode CheckpointReadData(MPI_Comm comm, const std::string &path, Checkpoint &c);
 
 } // namespace flagella

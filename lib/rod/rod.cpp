@@ -1,6 +1,7 @@
 // Rod parameters from the options database and the Lagrangian state Vec (layout in rod.hpp).
 #include "rod/rod.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -12,7 +13,12 @@ const char *const HandednessTypes[] = {"left", "right", "RodHandedness", "ROD_HA
                                        nullptr};
 const char *const TwistEnergyTypes[] = {"standard", "double_well", "TwistEnergy",
                                         "ROD_TWIST_ENERGY_", nullptr};
+const char *const MotorLawTypes[] = {"rate", "torque", "curve", "MotorLaw", "MOTOR_LAW_", nullptr};
+const char *const MotorDirectionTypes[] = {"ccw", "cw", "MotorDirection", "MOTOR_DIRECTION_",
+                                           nullptr};
 enum RodHandedness { ROD_HANDEDNESS_LEFT, ROD_HANDEDNESS_RIGHT };
+enum MotorLaw { MOTOR_LAW_RATE, MOTOR_LAW_TORQUE, MOTOR_LAW_CURVE };
+enum MotorDirection { MOTOR_DIRECTION_CCW, MOTOR_DIRECTION_CW };
 enum RodTwistEnergy { ROD_TWIST_ENERGY_STANDARD, ROD_TWIST_ENERGY_DOUBLE_WELL };
 
 // The raw option values of one rod, in the units of the option list in rod.hpp.
@@ -26,6 +32,13 @@ struct RodOptionValues {
   PetscReal motor_position[3] = {0, 0, 0};
   PetscReal motor_axis[3] = {0, 0, 1};
   PetscReal motor_frequency = 100;
+  PetscEnum motor_law = (PetscEnum)MOTOR_LAW_RATE;
+  PetscEnum motor_direction = (PetscEnum)MOTOR_DIRECTION_CCW;
+  PetscReal motor_torque = 0, stall_torque = 0, knee_frequency = 0, zero_load_frequency = 0;
+  PetscBool motor_torque_set = PETSC_FALSE, stall_torque_set = PETSC_FALSE,
+            zero_load_set = PETSC_FALSE;
+  PetscReal hook_length = 0, hook_a1 = 0, hook_a2 = 0;
+  PetscBool hook_a1_set = PETSC_FALSE, hook_a2_set = PETSC_FALSE; // unset: the filament's
 };
 
 // A 3-vector option; the count check is made after PetscOptionsEnd by CheckVector3.
@@ -92,6 +105,46 @@ PetscErrorCode ReadRodOptions(MPI_Comm comm, const char *prefix, const char *tit
   PetscCall(PetscOptionsReal("-motor_frequency",
                              "Motor rate (Hz); > 0 counterclockwise seen from the free end",
                              "RodSetFromOptions", v.motor_frequency, &v.motor_frequency, nullptr));
+  PetscCall(PetscOptionsEnum("-motor_law",
+                             "Motor law: rate (prescribed -motor_frequency), torque (constant "
+                             "-motor_torque) or curve (torque-speed curve)",
+                             "RodSetFromOptions", MotorLawTypes, v.motor_law, &v.motor_law,
+                             nullptr));
+  PetscBool set;
+  PetscCall(PetscOptionsReal("-motor_torque",
+                             "Torque of the torque law (g um^2/s^2; > 0 counterclockwise seen "
+                             "from the free end)",
+                             "RodSetFromOptions", v.motor_torque, &v.motor_torque, &set));
+  v.motor_torque_set = (PetscBool)(v.motor_torque_set || set);
+  PetscCall(PetscOptionsReal("-motor_stall_torque",
+                             "Curve law: torque from rest up to the knee (g um^2/s^2)",
+                             "RodSetFromOptions", v.stall_torque, &v.stall_torque, &set));
+  v.stall_torque_set = (PetscBool)(v.stall_torque_set || set);
+  PetscCall(PetscOptionsReal("-motor_knee_frequency",
+                             "Curve law: speed (Hz) up to which the torque is the stall torque; "
+                             "0 gives a straight line",
+                             "RodSetFromOptions", v.knee_frequency, &v.knee_frequency, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-motor_zero_load_frequency", "Curve law: speed (Hz) at which the torque falls to zero",
+      "RodSetFromOptions", v.zero_load_frequency, &v.zero_load_frequency, &set));
+  v.zero_load_set = (PetscBool)(v.zero_load_set || set);
+  PetscCall(PetscOptionsEnum(
+      "-motor_direction", "Curve law: direction, ccw or cw seen from the free end",
+      "RodSetFromOptions", MotorDirectionTypes, v.motor_direction, &v.motor_direction, nullptr));
+  PetscCall(PetscOptionsReal("-hook_length",
+                             "Length of the flexible hook at the motor (um), rounded to whole "
+                             "segments (at least one); 0: no hook",
+                             "RodSetFromOptions", v.hook_length, &v.hook_length, nullptr));
+  PetscCall(PetscOptionsReal("-hook_a1",
+                             "Bending modulus of the hook about D1 (g um^3/s^2), default the "
+                             "rod's a1",
+                             "RodSetFromOptions", v.hook_a1, &v.hook_a1, &set));
+  v.hook_a1_set = (PetscBool)(v.hook_a1_set || set);
+  PetscCall(PetscOptionsReal("-hook_a2",
+                             "Bending modulus of the hook about D2 (g um^3/s^2), default the "
+                             "rod's a2",
+                             "RodSetFromOptions", v.hook_a2, &v.hook_a2, &set));
+  v.hook_a2_set = (PetscBool)(v.hook_a2_set || set);
   PetscOptionsEnd();
   PetscCall(CheckVector3(comm, prefix, "motor_position", position_option));
   PetscCall(CheckVector3(comm, prefix, "motor_axis", axis_option));
@@ -109,9 +162,41 @@ PetscErrorCode CheckPositive(MPI_Comm comm, const char *prefix, const char *name
   PetscFunctionReturn(0);
 }
 
+// The motor law's values: each law has what it needs, and a curve falls from its knee.
+PetscErrorCode ValidateMotorOptions(MPI_Comm comm, const char *prefix, const RodOptionValues &v) {
+  PetscFunctionBeginUser;
+  if ((int)v.motor_law == MOTOR_LAW_TORQUE) {
+    PetscCheck(v.motor_torque_set, comm, PETSC_ERR_ARG_WRONG,
+               "-%smotor_law torque needs a torque: give -%smotor_torque (g um^2/s^2)", prefix,
+               prefix);
+    PetscCheck(std::isfinite(v.motor_torque), comm, PETSC_ERR_ARG_OUTOFRANGE,
+               "-%smotor_torque must be finite, got %g", prefix, (double)v.motor_torque);
+  }
+  if ((int)v.motor_law != MOTOR_LAW_CURVE) PetscFunctionReturn(0);
+  PetscCheck(v.stall_torque_set && v.zero_load_set, comm, PETSC_ERR_ARG_WRONG,
+             "-%smotor_law curve needs -%smotor_stall_torque (g um^2/s^2) and "
+             "-%smotor_zero_load_frequency (Hz)",
+             prefix, prefix, prefix);
+  PetscCheck(std::isfinite(v.stall_torque) && v.stall_torque > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-%smotor_stall_torque must be positive (the direction is -%smotor_direction), got %g",
+             prefix, prefix, (double)v.stall_torque);
+  PetscCheck(std::isfinite(v.knee_frequency) && v.knee_frequency >= 0, comm,
+             PETSC_ERR_ARG_OUTOFRANGE,
+             "-%smotor_knee_frequency must be >= 0 (the direction is -%smotor_direction), got %g",
+             prefix, prefix, (double)v.knee_frequency);
+  PetscCheck(std::isfinite(v.zero_load_frequency) && v.zero_load_frequency > v.knee_frequency, comm,
+             PETSC_ERR_ARG_OUTOFRANGE,
+             "-%smotor_zero_load_frequency must be above the knee (-%smotor_knee_frequency %g "
+             "Hz), got %g",
+             prefix, prefix, (double)v.knee_frequency, (double)v.zero_load_frequency);
+  PetscFunctionReturn(0);
+}
+
 // Validates one block of values read under `prefix` (the defaults have been validated with
 // the prefix they were read under, so any bad value was set with this prefix).
-PetscErrorCode ValidateRodOptions(MPI_Comm comm, const char *prefix, const RodOptionValues &v) {
+// The motor law is checked per rod only (a law for all rods may take its values per rod).
+PetscErrorCode ValidateRodOptions(MPI_Comm comm, const char *prefix, const RodOptionValues &v,
+                                  bool per_rod) {
   PetscFunctionBeginUser;
   PetscCall(CheckPositive(comm, prefix, "length", v.length));
   PetscCall(CheckPositive(comm, prefix, "ds", v.ds));
@@ -144,6 +229,13 @@ PetscErrorCode ValidateRodOptions(MPI_Comm comm, const char *prefix, const RodOp
              (double)axis[1], (double)axis[2]);
   PetscCheck(std::isfinite(v.motor_frequency), comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-%smotor_frequency must be finite, got %g", prefix, (double)v.motor_frequency);
+  if (per_rod) PetscCall(ValidateMotorOptions(comm, prefix, v));
+  PetscCheck(std::isfinite(v.hook_length) && v.hook_length >= 0 && v.hook_length < v.length, comm,
+             PETSC_ERR_ARG_OUTOFRANGE,
+             "-%shook_length must be in [0, the rod's length %g) um, got %g", prefix,
+             (double)v.length, (double)v.hook_length);
+  if (v.hook_a1_set) PetscCall(CheckPositive(comm, prefix, "hook_a1", v.hook_a1));
+  if (v.hook_a2_set) PetscCall(CheckPositive(comm, prefix, "hook_a2", v.hook_a2));
   for (int d = 0; d < 3; ++d) {
     PetscCheck(std::isfinite(v.motor_position[d]), comm, PETSC_ERR_ARG_OUTOFRANGE,
                "-%smotor_position must be finite, got component %d = %g", prefix, d,
@@ -165,8 +257,23 @@ RodParams ParamsFromValues(const RodOptionValues &v) {
   p.M = static_cast<PetscInt>(std::lround(v.length / v.ds)) + 1;
   p.ds = v.length / (p.M - 1);
   p.motor_position = Eigen::Vector3d(v.motor_position[0], v.motor_position[1], v.motor_position[2]);
-  p.motor = std::make_shared<PrescribedRateMotor>(
-      Eigen::Vector3d(v.motor_axis[0], v.motor_axis[1], v.motor_axis[2]), v.motor_frequency);
+  const Eigen::Vector3d axis(v.motor_axis[0], v.motor_axis[1], v.motor_axis[2]);
+  switch ((int)v.motor_law) {
+  case MOTOR_LAW_TORQUE:
+    p.motor = std::make_shared<ConstantTorqueMotor>(axis, v.motor_torque);
+    break;
+  case MOTOR_LAW_CURVE:
+    p.motor = std::make_shared<TorqueSpeedCurveMotor>(
+        axis, v.stall_torque, v.knee_frequency, v.zero_load_frequency,
+        (int)v.motor_direction == MOTOR_DIRECTION_CW ? -1 : 1);
+    break;
+  default:
+    p.motor = std::make_shared<PrescribedRateMotor>(axis, v.motor_frequency);
+  }
+  if (v.hook_length > 0)
+    p.material.hook_segments = std::max(1, (int)std::lround(v.hook_length / p.ds));
+  p.material.hook_a1 = v.hook_a1_set ? v.hook_a1 : v.a1;
+  p.material.hook_a2 = v.hook_a2_set ? v.hook_a2 : v.a2;
   return p;
 }
 
@@ -193,14 +300,14 @@ PetscErrorCode RodSetFromOptions(MPI_Comm comm, PetscInt K, PetscReal h, RodSet 
   PetscCheck(common.ds > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-rod_ds must be positive, got %g (the default is h/2, h = %g)", (double)common.ds,
              (double)h);
-  PetscCall(ValidateRodOptions(comm, "rod_", common));
+  PetscCall(ValidateRodOptions(comm, "rod_", common, false));
   rods.rods.clear();
   for (PetscInt i = 0; i < K; ++i) {
     const std::string prefix = "rod" + std::to_string(i) + "_";
     const std::string title = "Kirchhoff rod " + std::to_string(i) + " options (override rod_)";
     RodOptionValues v = common;
     PetscCall(ReadRodOptions(comm, prefix.c_str(), title.c_str(), v));
-    PetscCall(ValidateRodOptions(comm, prefix.c_str(), v));
+    PetscCall(ValidateRodOptions(comm, prefix.c_str(), v, true));
     rods.rods.push_back(ParamsFromValues(v));
   }
   RodSetFinalize(rods);
@@ -217,7 +324,6 @@ PetscErrorCode RodSetView(const RodSet &rods, PetscViewer viewer) {
   for (std::size_t r = 0; r < rods.rods.size(); ++r) {
     const RodParams &p = rods.rods[r];
     const RodMaterial &m = p.material;
-    const Eigen::Vector3d omega = p.motor->AngularVelocity(0);
     PetscCall(PetscViewerASCIIPrintf(
         viewer, "rod %zu: M = %" PetscInt_FMT " nodes, length %g um, ds %.6g um\n", r, p.M,
         (double)p.length, (double)p.ds));
@@ -228,10 +334,14 @@ PetscErrorCode RodSetView(const RodSet &rods, PetscViewer viewer) {
         m.a1, m.a2, m.a3, m.b1, m.b2, m.b3, m.kappa1, m.kappa2, m.tau,
         m.tau < 0 ? "left-handed" : "right-handed",
         m.twist_energy == TwistEnergy::Standard ? "standard" : "double-well"));
-    PetscCall(PetscViewerASCIIPrintf(
-        viewer, "  motor at (%g, %g, %g) um, angular velocity (%g, %g, %g) rad/s\n",
-        p.motor_position[0], p.motor_position[1], p.motor_position[2], omega[0], omega[1],
-        omega[2]));
+    const Eigen::Vector3d &axis = p.motor->Axis();
+    PetscCall(PetscViewerASCIIPrintf(viewer, "  motor at (%g, %g, %g) um, axis (%g, %g, %g), %s\n",
+                                     p.motor_position[0], p.motor_position[1], p.motor_position[2],
+                                     axis[0], axis[1], axis[2], p.motor->Describe().c_str()));
+    if (m.hook_segments > 0)
+      PetscCall(PetscViewerASCIIPrintf(
+          viewer, "  hook: %d segments (%g um), a1 = %g, a2 = %g g um^3/s^2\n", m.hook_segments,
+          m.hook_segments * (double)p.ds, m.hook_a1, m.hook_a2));
   }
   PetscFunctionReturn(0);
 }
@@ -257,7 +367,8 @@ PetscErrorCode RodStateSetInitial(const RodSet &rods, PetscReal t, Vec Y) {
   std::vector<RodNodes> nodes(rods.rods.size());
   for (std::size_t r = 0; r < rods.rods.size(); ++r) {
     const RodParams &p = rods.rods[r];
-    const Eigen::Quaterniond q0 = p.motor->Orientation(t);
+    const Eigen::Quaterniond q0 =
+        p.motor->Prescribed() ? p.motor->Orientation(t) : p.motor->Triad(0);
     const Eigen::Vector3d axis = TriadFromQuaternion(q0).col(2);
     for (PetscInt k = 0; k < p.M; ++k) {
       nodes[r].X.push_back(p.motor_position + (k * p.ds) * axis);
@@ -324,7 +435,7 @@ PetscErrorCode RodStateNormalizeAndImposeMotors(const RodSet &rods, PetscReal t,
       Eigen::Quaterniond q(node[3], node[4], node[5], node[6]);
       Eigen::Vector3d X(node[0], node[1], node[2]);
       if (k == 0) {
-        q = p.motor->Orientation(t);
+        q = p.motor->NodeTriad(t, q);
         X = p.motor_position;
       }
       q.normalize();

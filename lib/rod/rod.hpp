@@ -27,7 +27,16 @@
 //   -rod_twist_energy  standard | double_well (eq. 11)                          standard
 //   -rod_motor_position x,y,z   motor node X0 (um)                              0,0,0
 //   -rod_motor_axis     x,y,z   direction D3 of the motor, normalized           0,0,1
-//   -rod_motor_frequency        motor rate (Hz), + = CCW seen from the free end  100
+//   -rod_motor_law     rate | torque | curve (motor.hpp)                         rate
+//   -rod_motor_frequency        rate law: rate (Hz), + = CCW seen from the free end  100
+//   -rod_motor_torque           torque law: torque (g um^2/s^2), + = CCW         (required)
+//   -rod_motor_stall_torque     curve law: torque up to the knee (g um^2/s^2)    (required)
+//   -rod_motor_knee_frequency   curve law: end of the plateau (Hz)               0
+//   -rod_motor_zero_load_frequency  curve law: speed of zero torque (Hz)         (required)
+//   -rod_motor_direction        curve law: ccw | cw                              ccw
+//   -rod_hook_length   flexible hook at the motor (um), whole segments, >= 1   0 (none)
+//   -rod_hook_a1, -rod_hook_a2  the hook's bending moduli (g um^3/s^2)         the rod's a1, a2
+// A load-dependent motor's angle is the state of its motor node (q_0 turns about the axis).
 #pragma once
 
 #include "rod/motor.hpp"
@@ -74,8 +83,8 @@ PetscErrorCode RodStateSetInitial(const RodSet &rods, PetscReal t, Vec Y);
 // Copies between the Vec and per-rod Eigen arrays (quaternions are copied as stored).
 PetscErrorCode RodStateGetNodes(const RodSet &rods, Vec Y, std::vector<RodNodes> &nodes);
 PetscErrorCode RodStateSetNodes(const RodSet &rods, const std::vector<RodNodes> &nodes, Vec Y);
-// Renormalizes every quaternion and puts each motor node exactly at its prescribed position
-// and orientation at time t.
+// Renormalizes every quaternion and puts each motor node exactly at its position and
+// orientation at time t (a load-dependent motor keeps its angle, exactly about its axis).
 PetscErrorCode RodStateNormalizeAndImposeMotors(const RodSet &rods, PetscReal t, Vec Y);
 
 } // namespace flagella

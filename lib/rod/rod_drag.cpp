@@ -110,19 +110,26 @@ PetscErrorCode LocalDragRates(const RodSet &rods, const LocalDrag &drag, PetscRe
     const std::size_t M = nodes[r].size();
     rates[r].X.resize(M);
     rates[r].q.resize(M);
-    for (std::size_t k = 0; k < M; ++k) {
-      const bool motor = k == 0;
-      Eigen::Vector3d omega = p.motor->AngularVelocity(t), V = Eigen::Vector3d::Zero();
-      if (!motor) {
-        const Eigen::Vector3d &n = loads[r].n[k];
+    std::vector<Eigen::Vector3d> omega(M);
+    // Node 0 last: a load-dependent motor turns against node 1 (motor.hpp).
+    for (std::size_t k = M; k-- > 0;) {
+      Eigen::Vector3d V = Eigen::Vector3d::Zero();
+      const Eigen::Vector3d &a = p.motor->Axis(), &n = loads[r].n[k];
+      if (k == 0 && p.motor->Prescribed())
+        omega[k] = p.motor->AngularVelocity(t);
+      else if (k == 0)
+        omega[k] = p.motor->NodeRate(-n.dot(a), drag.axial_rotation ? 0 : omega[1].dot(a),
+                                     drag.zeta_r * p.ds) *
+                   a;
+      else {
         const Eigen::Vector3d D3 = TriadFromQuaternion(nodes[r].q[k]).col(2);
         const Eigen::Vector3d n_slip = drag.axial_rotation ? Eigen::Vector3d(n.dot(D3) * D3) : n;
-        omega = n_slip / (drag.zeta_r * p.ds) + drag.mobility_r * n;
+        omega[k] = n_slip / (drag.zeta_r * p.ds) + drag.mobility_r * n;
         V = loads[r].f[k] * (1 / (drag.zeta_t * p.ds) + drag.mobility_t);
         if (slip_only) V += (*slip_only)[r].f[k] / (drag.zeta_t * p.ds);
       }
       rates[r].X[k] = V;
-      const Eigen::Vector4d qdot = QuaternionRate(omega, nodes[r].q[k]);
+      const Eigen::Vector4d qdot = QuaternionRate(omega[k], nodes[r].q[k]);
       rates[r].q[k] = Eigen::Quaterniond(qdot[0], qdot[1], qdot[2], qdot[3]);
     }
   }

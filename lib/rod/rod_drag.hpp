@@ -4,8 +4,9 @@
 //   dX_k/dt = f_k / (zeta_t ds),   omega_k = n_k / (zeta_r ds),   q_k' = 1/2 (0, omega_k) q_k
 // with f_k, n_k the loads of every load law (here: elastic, rod_kernels.hpp) and omega_k the
 // world-frame angular velocity of triad k. The motor node follows its motor (eq. 5-8):
-// dX_0/dt = 0, q_0' = 1/2 (0, Omega_motor(t)) q_0, and after every step the quaternions are
-// renormalized and node 0 is set exactly to the motor state.
+// dX_0/dt = 0, q_0' = 1/2 (0, Omega_motor(t)) q_0 (a load-dependent motor: the rate of
+// motor.hpp with zeta = zeta_r ds), and after every step the quaternions are renormalized and
+// node 0 is set exactly to the motor state.
 //
 // Options:
 //   -drag_translational  zeta_t, drag per unit length (g/(um s))      default 2e-4
@@ -26,6 +27,9 @@ struct LocalDrag {
   // the rotational drag acting on the twist moment n.D3 only (eq. 23), and the local mobility
   // of the fluid (IBCoupling::LocalMobility) added:
   //   dX_k/dt = f_k (1/(zeta_t ds) + m_t),  omega_k = (n_k.D3) D3/(zeta_r ds) + m_r n_k.
+  // Its load-dependent motor nodes turn against node 1 at rest (node 1's rate, which holds the
+  // fluid's, stays in the explicit part), so that a motor node's rate depends on nodes 0 and 1
+  // only, as the Jacobian's pattern has it.
   bool axial_rotation = false;
   PetscReal mobility_t = 0; // m_t (um/(g s))
   PetscReal mobility_r = 0; // m_r (1/(g um s))

@@ -47,6 +47,16 @@ Eigen::Vector4d QuaternionRate(const Eigen::Vector3d &omega, const Eigen::Quater
   return Eigen::Vector4d(-0.5 * omega.dot(v), dv.x(), dv.y(), dv.z());
 }
 
+RodMaterial SegmentMaterial(const RodMaterial &material, std::size_t k) {
+  if ((int)k >= material.hook_segments) return material;
+  RodMaterial hook = material;
+  hook.a1 = material.hook_a1, hook.a2 = material.hook_a2;
+  hook.kappa1 = hook.kappa2 = hook.tau = 0;
+  hook.twist_energy = TwistEnergy::Standard;
+  hook.hook_segments = 0;
+  return hook;
+}
+
 double TwistMoment(const RodMaterial &material, double w) {
   if (material.twist_energy == TwistEnergy::Standard) return material.a3 * (w - material.tau);
   const double tau_abs = std::abs(material.tau);
@@ -83,8 +93,8 @@ void AddElasticLoads(const RodMaterial &material, double ds, const RodNodes &nod
                      RodLoads &loads) {
   const std::size_t M = nodes.size();
   for (std::size_t k = 0; k + 1 < M; ++k) {
-    const HalfPoint hp =
-        ComputeHalfPoint(material, ds, nodes.X[k], nodes.X[k + 1], nodes.q[k], nodes.q[k + 1]);
+    const HalfPoint hp = ComputeHalfPoint(SegmentMaterial(material, k), ds, nodes.X[k],
+                                          nodes.X[k + 1], nodes.q[k], nodes.q[k + 1]);
     // Half point k+1/2 is the "+" half point of node k and the "-" half point of node k+1.
     const Eigen::Vector3d torque_arm = 0.5 * (nodes.X[k + 1] - nodes.X[k]).cross(hp.F_half);
     loads.f[k] += hp.F_half;
@@ -97,16 +107,17 @@ void AddElasticLoads(const RodMaterial &material, double ds, const RodNodes &nod
 double ElasticEnergy(const RodMaterial &material, double ds, const RodNodes &nodes) {
   double E = 0;
   for (std::size_t k = 0; k + 1 < nodes.size(); ++k) {
+    const RodMaterial m = SegmentMaterial(material, k);
     const HalfPoint hp =
-        ComputeHalfPoint(material, ds, nodes.X[k], nodes.X[k + 1], nodes.q[k], nodes.q[k + 1]);
-    const double twist = material.twist_energy == TwistEnergy::Standard
-                             ? hp.Omega[2] - material.tau
-                             : std::abs(hp.Omega[2]) - std::abs(material.tau);
-    const double bend1 = hp.Omega[0] - material.kappa1, bend2 = hp.Omega[1] - material.kappa2;
+        ComputeHalfPoint(m, ds, nodes.X[k], nodes.X[k + 1], nodes.q[k], nodes.q[k + 1]);
+    const double twist = m.twist_energy == TwistEnergy::Standard
+                             ? hp.Omega[2] - m.tau
+                             : std::abs(hp.Omega[2]) - std::abs(m.tau);
+    const double bend1 = hp.Omega[0] - m.kappa1, bend2 = hp.Omega[1] - m.kappa2;
     E += 0.5 * ds *
-         (material.a1 * bend1 * bend1 + material.a2 * bend2 * bend2 + material.a3 * twist * twist +
-          material.b1 * hp.strain[0] * hp.strain[0] + material.b2 * hp.strain[1] * hp.strain[1] +
-          material.b3 * hp.strain[2] * hp.strain[2]);
+         (m.a1 * bend1 * bend1 + m.a2 * bend2 * bend2 + m.a3 * twist * twist +
+          m.b1 * hp.strain[0] * hp.strain[0] + m.b2 * hp.strain[1] * hp.strain[1] +
+          m.b3 * hp.strain[2] * hp.strain[2]);
   }
   return E;
 }
@@ -126,21 +137,26 @@ RodMaxStrain MaxStrains(const RodMaterial &material, double ds, const RodNodes &
 RodNodes DiscreteRestRod(const RodMaterial &material, double ds, std::size_t M,
                          const Eigen::Vector3d &X0, const Eigen::Quaterniond &q0,
                          double twist_sign) {
-  const double w = material.twist_energy == TwistEnergy::Standard
-                       ? material.tau
-                       : (twist_sign < 0 ? -1.0 : 1.0) * std::abs(material.tau);
-  const Eigen::Vector3d Omega(material.kappa1, material.kappa2, w);
-  const double theta = 2 * std::asin(0.5 * Omega.norm() * ds);
-  const Eigen::Quaterniond step =
-      theta > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(theta, Omega.normalized()))
-                : Eigen::Quaterniond::Identity();
+  // The body-frame rotation from triad k to triad k+1 of a stress-free half point.
+  const auto rest_step = [&](const RodMaterial &m) {
+    const double w = m.twist_energy == TwistEnergy::Standard
+                         ? m.tau
+                         : (twist_sign < 0 ? -1.0 : 1.0) * std::abs(m.tau);
+    const Eigen::Vector3d Omega(m.kappa1, m.kappa2, w);
+    const double theta = 2 * std::asin(0.5 * Omega.norm() * ds);
+    return theta > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(theta, Omega.normalized()))
+                     : Eigen::Quaterniond::Identity();
+  };
+  const Eigen::Quaterniond step = rest_step(material),
+                           hook_step = rest_step(SegmentMaterial(material, 0));
   RodNodes nodes;
   nodes.X.resize(M);
   nodes.q.resize(M);
   nodes.X[0] = X0;
   nodes.q[0] = q0.normalized();
   for (std::size_t k = 0; k + 1 < M; ++k) {
-    nodes.q[k + 1] = (nodes.q[k] * step).normalized();
+    nodes.q[k + 1] =
+        (nodes.q[k] * ((int)k < material.hook_segments ? hook_step : step)).normalized();
     const Eigen::Matrix3d D_half =
         TriadFromQuaternion(MidpointQuaternion(nodes.q[k], nodes.q[k + 1]));
     nodes.X[k + 1] = nodes.X[k] + ds * D_half.col(2);

@@ -23,6 +23,10 @@
 //       + 1/2 [(X_{k+1} - X_k) x F_{k+1/2} + (X_k - X_{k-1}) x F_{k-1/2}]   (~ -n ds of eq. 15)
 // so that sum_k f_k = 0 and sum_k (X_k x f_k + n_k) = 0 exactly.
 // Discrete energy: E = sum_{k+1/2} ds 1/2 [the eq. 9 integrand with the half-point strains].
+//
+// Flexible hook. The first hook_segments half points (k + 1/2 < hook_segments) are a hook:
+// straight and untwisted at rest (kappa1 = kappa2 = tau = 0, standard twist energy), bending
+// with the hook's moduli hook_a1, hook_a2 and twisting and stretching with the filament's.
 #pragma once
 
 #include <Eigen/Dense>
@@ -43,7 +47,12 @@ struct RodMaterial {
   double kappa1 = 1.3057, kappa2 = 0;           // intrinsic curvatures (1/um)
   double tau = -2.1475;                         // intrinsic twist (1/um)
   TwistEnergy twist_energy = TwistEnergy::Standard;
+  int hook_segments = 0;                     // the first segments are a hook (see above)
+  double hook_a1 = 3.5e-3, hook_a2 = 3.5e-3; // the hook's bending moduli (g um^3/s^2)
 };
+
+// The material of the half point k + 1/2: the hook's for k < hook_segments, else the rod's.
+RodMaterial SegmentMaterial(const RodMaterial &material, std::size_t k);
 
 // Positions and unit quaternions of the M nodes of one rod. The rotation matrix of q_k has
 // the columns D1, D2, D3 of triad k.

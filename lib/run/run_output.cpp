@@ -114,11 +114,12 @@ PetscErrorCode RunOutput::Open(MPI_Comm comm, const std::string &dir, const RodS
   if (rank_ == 0) {
     PetscCall(OpenCsv("rods.csv", restart,
                       "step,time,rod,max_stretch,max_shear,energy,motor_torque,motor_power,"
-                      "helix_radius,helix_pitch,wave_speed\n",
+                      "helix_radius,helix_pitch,wave_speed,motor_frequency,motor_angle\n",
                       &rods_csv_));
     if (rods.rods.size() >= 2)
       PetscCall(OpenCsv("pairs.csv", restart,
-                        "step,time,rod_a,rod_b,distal_separation,linking_number,tip_phase\n",
+                        "step,time,rod_a,rod_b,distal_separation,linking_number,tip_phase,"
+                        "motor_phase\n",
                         &pairs_csv_));
   }
   PetscFunctionReturn(0);
@@ -201,7 +202,9 @@ PetscErrorCode RunOutput::WriteStatus(const char *status, const std::string &rea
 
 PetscErrorCode RunOutput::WriteRods(PetscInt step, PetscReal t, const std::vector<RodNodes> &nodes,
                                     const std::vector<RodLoads> &loads,
-                                    const std::vector<RodVelocities> &velocities) {
+                                    const std::vector<RodVelocities> &velocities,
+                                    const std::vector<double> &motor_angle,
+                                    const std::vector<double> &motor_rate) {
   PetscFunctionBeginUser;
   if (rank_ != 0) PetscFunctionReturn(0);
   RodPolyData data;
@@ -220,8 +223,8 @@ PetscErrorCode RunOutput::WriteRods(PetscInt step, PetscReal t, const std::vecto
       V.push_back(velocities[r].V[k]);
       // Segment k, k+1 (the last node repeats the last segment).
       const size_t j = std::min(k, M - 2);
-      const HalfPoint hp = ComputeHalfPoint(rod.material, rod.ds, nodes[r].X[j], nodes[r].X[j + 1],
-                                            nodes[r].q[j], nodes[r].q[j + 1]);
+      const HalfPoint hp = ComputeHalfPoint(SegmentMaterial(rod.material, j), rod.ds, nodes[r].X[j],
+                                            nodes[r].X[j + 1], nodes[r].q[j], nodes[r].q[j + 1]);
       strain.push_back(hp.strain.cwiseAbs().maxCoeff());
     }
   }
@@ -234,7 +237,7 @@ PetscErrorCode RunOutput::WriteRods(PetscInt step, PetscReal t, const std::vecto
   rods_series_.Add(t, name);
   PetscCheck(rods_series_.Write(), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s",
              WriteFailure(dir_ + "/rods.pvd", errno).c_str());
-  PetscCall(WriteDiagnostics(step, t, nodes, loads, velocities));
+  PetscCall(WriteDiagnostics(step, t, nodes, loads, velocities, motor_angle, motor_rate));
   PetscFunctionReturn(0);
 }
 
@@ -267,7 +270,9 @@ PetscErrorCode RunOutput::WriteFluid(PetscInt step, PetscReal t, const Grid &gri
 PetscErrorCode RunOutput::WriteDiagnostics(PetscInt step, PetscReal t,
                                            const std::vector<RodNodes> &nodes,
                                            const std::vector<RodLoads> &loads,
-                                           const std::vector<RodVelocities> &velocities) {
+                                           const std::vector<RodVelocities> &velocities,
+                                           const std::vector<double> &motor_angle,
+                                           const std::vector<double> &motor_rate) {
   PetscFunctionBeginUser;
   // Where this output's rows start, to cut a file back to when a row cannot be written whole.
   const long rods_end = std::ftell(rods_csv_), pairs_end = pairs_csv_ ? std::ftell(pairs_csv_) : 0;
@@ -275,31 +280,31 @@ PetscErrorCode RunOutput::WriteDiagnostics(PetscInt step, PetscReal t,
     const RodParams &rod = rods_->rods[r];
     const size_t M = nodes[r].size();
     const RodMaxStrain s = MaxStrains(rod.material, rod.ds, nodes[r]);
-    const Eigen::Vector3d axis = TriadFromQuaternion(rod.motor->Orientation(t)).col(2);
+    const Eigen::Vector3d axis = TriadFromQuaternion(nodes[r].q[0]).col(2);
     // The motor holds node 0 and takes its load: it applies -n_0 to the rod.
     const double torque = -loads[r].n[0].dot(axis);
-    const double power = torque * rod.motor->AngularVelocity(t).dot(axis) + 0.0; // no -0
+    const double power = torque * motor_rate[r] + 0.0; // no -0
     const HelicalWave w = MeasureHelicalWave(nodes[r].X, velocities[r].V, M / 2, M - 1);
-    std::fprintf(rods_csv_, "%" PetscInt_FMT ",%.9e,%zu,%.6e,%.6e,%.9e,%.9e,%.9e,%.6e,%.6e,%.6e\n",
+    std::fprintf(rods_csv_,
+                 "%" PetscInt_FMT ",%.9e,%zu,%.6e,%.6e,%.9e,%.9e,%.9e,%.6e,%.6e,%.6e,%.9e,%.12e\n",
                  step, (double)t, r, s.stretch, std::max(s.shear1, s.shear2),
                  ElasticEnergy(rod.material, rod.ds, nodes[r]), torque, power, w.radius, w.pitch,
-                 w.speed);
+                 w.speed, motor_rate[r] / (2 * std::acos(-1.0)) + 0.0, motor_angle[r] + 0.0);
   }
   size_t pair = 0;
   for (size_t a = 0; a < nodes.size(); ++a)
     for (size_t b = a + 1; b < nodes.size(); ++b, ++pair) {
-      const auto axis = [&](size_t r) {
-        return TriadFromQuaternion(rods_->rods[r].motor->Orientation(t)).col(2).eval();
-      };
+      const auto axis = [&](size_t r) { return TriadFromQuaternion(nodes[r].q[0]).col(2).eval(); };
       const double phase = Azimuth(nodes[a].X.back(), nodes[a].X[0], axis(a)) -
                            Azimuth(nodes[b].X.back(), nodes[b].X[0], axis(b));
       if (pair >= tip_phase_.size()) tip_phase_.push_back(phase);
       // Unwrap: continue from the previous output by the nearest multiple of 2 pi.
       const double two_pi = 2 * std::acos(-1.0);
       tip_phase_[pair] = phase + two_pi * std::round((tip_phase_[pair] - phase) / two_pi);
-      std::fprintf(pairs_csv_, "%" PetscInt_FMT ",%.9e,%zu,%zu,%.6e,%.6e,%.6e\n", step, (double)t,
-                   a, b, DistalSeparation(nodes[a].X, nodes[b].X),
-                   LinkingNumber(nodes[a].X, nodes[b].X), tip_phase_[pair]);
+      std::fprintf(pairs_csv_, "%" PetscInt_FMT ",%.9e,%zu,%zu,%.6e,%.6e,%.6e,%.9e\n", step,
+                   (double)t, a, b, DistalSeparation(nodes[a].X, nodes[b].X),
+                   LinkingNumber(nodes[a].X, nodes[b].X), tip_phase_[pair],
+                   motor_angle[a] - motor_angle[b] + 0.0);
     }
   for (auto [f, end, name] : {std::make_tuple(rods_csv_, rods_end, "rods.csv"),
                               std::make_tuple(pairs_csv_, pairs_end, "pairs.csv")}) {

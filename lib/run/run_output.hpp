@@ -7,9 +7,13 @@
 //                      checkpoint of its last stable state; a run that died says "running"
 //   rods.pvd           the series of rods_<step>.vtp (ParaView), markers.pvd, fluid.pvd
 //   rods.csv           step,time,rod,max_stretch,max_shear,energy,motor_torque,motor_power,
-//                      helix_radius,helix_pitch,wave_speed (one row per rod and output)
-//   pairs.csv          step,time,rod_a,rod_b,distal_separation,linking_number,tip_phase (one
-//                      row per pair and output; tip_phase unwrapped from output to output)
+//                      helix_radius,helix_pitch,wave_speed,motor_frequency,motor_angle (one row
+//                      per rod and output; motor_frequency the rate in Hz (of a load-dependent
+//                      motor, its mean over the step that ends at the output), motor_angle
+//                      unwrapped, rad)
+//   pairs.csv          step,time,rod_a,rod_b,distal_separation,linking_number,tip_phase,
+//                      motor_phase (one row per pair and output; tip_phase unwrapped from
+//                      output to output; motor_phase = motor_angle of rod_a - of rod_b)
 // Rank 0 writes every file but the fluid fields. A run that is not a restart first removes the
 // files of these names (any step) an earlier run left in the directory; a restart from step n
 // removes those of steps after n, and the series and the CSV files keep what was written up to
@@ -32,10 +36,13 @@ public:
   // files of `rods`; with restart, continues them from (step, t).
   PetscErrorCode Open(MPI_Comm comm, const std::string &dir, const RodSet &rods, bool restart,
                       PetscInt step, PetscReal t);
-  // The rods at one output: rods_<step>.vtp and the rows of rods.csv and pairs.csv.
+  // The rods at one output: rods_<step>.vtp and the rows of rods.csv and pairs.csv, with each
+  // rod's unwrapped motor angle (rad) and motor rate (rad/s).
   PetscErrorCode WriteRods(PetscInt step, PetscReal t, const std::vector<RodNodes> &nodes,
                            const std::vector<RodLoads> &loads,
-                           const std::vector<RodVelocities> &velocities);
+                           const std::vector<RodVelocities> &velocities,
+                           const std::vector<double> &motor_angle,
+                           const std::vector<double> &motor_rate);
   PetscErrorCode WriteMarkers(PetscInt step, PetscReal t, const std::vector<Eigen::Vector3d> &X,
                               const std::vector<double> &seed_time);
   // Velocity, vorticity and pressure (p may be null) at the cell centres (fluid_output.hpp).
@@ -54,7 +61,9 @@ public:
 private:
   PetscErrorCode WriteDiagnostics(PetscInt step, PetscReal t, const std::vector<RodNodes> &nodes,
                                   const std::vector<RodLoads> &loads,
-                                  const std::vector<RodVelocities> &velocities);
+                                  const std::vector<RodVelocities> &velocities,
+                                  const std::vector<double> &motor_angle,
+                                  const std::vector<double> &motor_rate);
   PetscErrorCode Restore(PetscInt step, PetscReal t);
   // Removes the files of an earlier run (all, or those of steps after `after` when >= 0).
   void RemoveStale(PetscInt after);

@@ -212,7 +212,7 @@ PetscErrorCode Simulation::SetupRods() {
     for (size_t r = 0; r < rods_.rods.size(); ++r) {
       // Rod positions are not wrapped: a rod must start inside the periodic box.
       const RodParams &rod = rods_.rods[r];
-      const Eigen::Vector3d axis = TriadFromQuaternion(rod.motor->Orientation(0)).col(2);
+      const Eigen::Vector3d &axis = rod.motor->Axis();
       const Eigen::Vector3d a = rod.motor_position, b = a + rod.length * axis;
       bool inside = true;
       for (int d = 0; d < 3; ++d)
@@ -227,6 +227,10 @@ PetscErrorCode Simulation::SetupRods() {
     }
   PetscCall(RodStateCreate(PETSC_COMM_SELF, rods_, &Y_));
   PetscCall(RodStateSetInitial(rods_, 0, Y_));
+  motor_angle_.assign(rods_.rods.size(), 0.0);
+  motor_rate_.assign(rods_.rods.size(), 0.0);
+  for (size_t r = 0; r < rods_.rods.size(); ++r)
+    if (rods_.rods[r].motor->Prescribed()) motor_rate_[r] = rods_.rods[r].motor->Rate();
   PetscCall(CheckRodPlacement());
   PetscCall(VecDuplicate(Y_, &Y_prev_));
   PetscFunctionReturn(0);
@@ -304,23 +308,25 @@ PetscErrorCode Simulation::WarnCoarseRods() {
 }
 
 // A motor that turns more than 1/8 of a turn in a step is aliased: the step no longer samples
-// its rotation (the imposed orientation jumps, the rod cannot follow). Returns the fraction
-// of a turn of rod r's motor in a step dt.
-static double MotorTurns(const RodParams &rod, double dt) {
-  return rod.motor->AngularVelocity(0).norm() * dt / (2 * M_PI);
-}
+// its rotation (the imposed orientation jumps, the rod cannot follow). A load-dependent motor
+// is checked at its last rate, and before the first step at its zero-load rate (a curve) or not
+// at all (a constant torque).
 constexpr double kMaxMotorTurnsPerStep = 0.125;
 
 PetscErrorCode Simulation::CheckMotorStep(PetscReal dt, std::string *why) {
   PetscFunctionBeginUser;
   for (size_t r = 0; r < rods_.rods.size(); ++r) {
-    const double turns = MotorTurns(rods_.rods[r], dt);
+    const Motor &motor = *rods_.rods[r].motor;
+    const double rate =
+        std::abs(motor.Prescribed() || !why ? motor.Rate() : motor_rate_[r]) / (2 * M_PI); // Hz
+    const double turns = rate * dt;
     if (turns <= kMaxMotorTurnsPerStep) continue;
-    const double rate = turns / dt;
     std::ostringstream msg;
     msg.precision(6);
-    msg << "rod " << r << "'s motor at " << rate << " Hz (-rod" << r << "_motor_frequency) turns "
-        << turns << " turns in a step of " << dt
+    msg << "rod " << r << "'s motor at " << rate << " Hz ("
+        << (motor.Prescribed() ? "-rod" + std::to_string(r) + "_motor_frequency"
+                               : std::string(why ? "its rate now" : "its zero-load rate"))
+        << ") turns " << turns << " turns in a step of " << dt
         << " s, more than the limit of 1/8 turn per step (dt <= " << kMaxMotorTurnsPerStep / rate
         << " s at this rate)";
     PetscCheck(why, comm_, PETSC_ERR_ARG_OUTOFRANGE, "%s; reduce -ts_dt or the motor frequency",
@@ -329,6 +335,26 @@ PetscErrorCode Simulation::CheckMotorStep(PetscReal dt, std::string *why) {
     break;
   }
   PetscFunctionReturn(0);
+}
+
+// Unwraps each motor's angle after a step (a step turns a motor by at most 1/8 turn); a
+// load-dependent motor's rate is its mean over the step.
+void Simulation::UpdateMotors(PetscReal t, Vec Y) {
+  const PetscScalar *y;
+  VecGetArrayRead(Y, &y);
+  for (size_t r = 0; r < rods_.rods.size(); ++r) {
+    const Motor &motor = *rods_.rods[r].motor;
+    if (motor.Prescribed()) {
+      motor_angle_[r] = motor.Rate() * t;
+      continue;
+    }
+    const PetscScalar *q = y + kRodNodeDof * rods_.offset[r] + 3;
+    const double theta = motor.AngleOf(Eigen::Quaterniond(q[0], q[1], q[2], q[3]));
+    const double turn = std::remainder(theta - motor_angle_[r], 2 * M_PI);
+    motor_angle_[r] += turn;
+    if (t > t_prev_) motor_rate_[r] = turn / (t - t_prev_);
+  }
+  VecRestoreArrayRead(Y, &y);
 }
 
 // The TS on the Lagrangian state, with the defaults of the paper's scheme.
@@ -485,6 +511,7 @@ PetscErrorCode Simulation::PostStep(TS ts) {
   PetscCall(TSGetStepNumber(ts, &step));
   PetscCall(TSGetSolution(ts, &Y));
   PetscCall(RodStateNormalizeAndImposeMotors(sim->rods_, t, Y));
+  sim->UpdateMotors(t, Y);
   PetscCall(sim->CheckState(step, t, Y));
   // Forward Euler with the fluid velocity of the step's last right-hand side.
   if (sim->markers_.Enabled() && !sim->Stopped())
@@ -650,7 +677,7 @@ PetscErrorCode Simulation::WriteOutput(PetscInt step, PetscReal t, Vec Y) {
   PetscCall(InLogStage("Output", stage, [&] {
     PetscFunctionBeginUser;
     PetscCall(OutputLoads(t, Y));
-    PetscCall(output_.WriteRods(step, t, nodes_, loads_, velocities_));
+    PetscCall(output_.WriteRods(step, t, nodes_, loads_, velocities_, motor_angle_, motor_rate_));
     last_output_step_ = step;
     if (markers_.Enabled())
       PetscCall(output_.WriteMarkers(step, t, markers_.Positions(), markers_.SeedTimes()));
@@ -684,6 +711,7 @@ PetscErrorCode Simulation::WriteCheckpoint(PetscInt step, PetscReal t, PetscReal
   const std::vector<double> &phase = output_.TipPhase();
   c.tip_phase.assign(phase.begin(), phase.end());
   c.tip_phase.resize(rods_.rods.size() * (rods_.rods.size() - 1) / 2, 0.0);
+  c.motor_angle = motor_angle_;
   c.fluid_velocity = fluid_ ? fluid_->StateVelocity() : nullptr;
   const std::vector<Eigen::Vector3d> &X = markers_.Positions();
   c.markers = (PetscInt)X.size();
@@ -784,6 +812,7 @@ PetscErrorCode Simulation::ReadCheckpoint(const std::string &path) {
   PetscCall(VecGetSize(Y_, &n));
   c.state.resize(n);
   c.tip_phase.resize(rods_.rods.size() * (rods_.rods.size() - 1) / 2);
+  c.motor_angle.resize(rods_.rods.size());
   c.fluid_velocity = fluid_ ? fluid_->StateVelocity() : nullptr;
   PetscCall(CheckpointReadData(comm_, path, c));
   PetscScalar *y;
@@ -791,6 +820,11 @@ PetscErrorCode Simulation::ReadCheckpoint(const std::string &path) {
   std::copy(c.state.begin(), c.state.end(), y);
   PetscCall(VecRestoreArray(Y_, &y));
   output_.TipPhase().assign(c.tip_phase.begin(), c.tip_phase.end());
+  // Checkpoints from before /motor_angle existed hold prescribed motors only.
+  if (c.motor_angle.empty())
+    UpdateMotors(c.time, Y_);
+  else
+    motor_angle_.assign(c.motor_angle.begin(), c.motor_angle.end());
   std::vector<Eigen::Vector3d> X(c.markers);
   for (PetscInt k = 0; k < c.markers; ++k)
     X[k] = Eigen::Vector3d(c.marker_positions[3 * k], c.marker_positions[3 * k + 1],

@@ -82,6 +82,7 @@ private:
   // Refuses (why null) or describes in *why a step dt that turns a motor by more than 1/8 turn.
   PetscErrorCode CheckMotorStep(PetscReal dt, std::string *why);
   PetscErrorCode StateProblem(Vec Y, std::string &why);
+  void UpdateMotors(PetscReal t, Vec Y);
   std::vector<PetscScalar> RodParameters() const;
   // TS callbacks.
   static PetscErrorCode RHSFunction(TS ts, PetscReal t, Vec Y, Vec Ydot, void *ctx);
@@ -141,6 +142,9 @@ private:
   std::vector<RodNodes> nodes_;
   std::vector<RodLoads> loads_;
   std::vector<RodVelocities> velocities_;
+  // Each rod's motor: the unwrapped angle (rad, kept by checkpoints) and its rate (rad/s; of a
+  // load-dependent motor, the mean over the last step).
+  std::vector<double> motor_angle_, motor_rate_;
 };
 
 } // namespace flagella
