@@ -83,7 +83,7 @@ file(GLOB scene_files RELATIVE ${PROJECT_SOURCE_DIR}/options ${PROJECT_SOURCE_DI
 foreach(scene ${scene_files})
   string(REGEX REPLACE "\\.opts$" "" name ${scene})
   if(name STREQUAL "paper_table1" OR name STREQUAL "pair_geometry" OR name STREQUAL "pair_stepping"
-     OR name STREQUAL "krylov_cycles")
+     OR name STREQUAL "krylov_cycles" OR name STREQUAL "motor_ecoli" OR name STREQUAL "hook_ecoli")
     continue()
   endif()
   add_test(NAME scene_${name}
@@ -100,6 +100,14 @@ add_test(NAME scene_krylov_cycles
           -output_dir ${CMAKE_BINARY_DIR}/scenes/krylov_cycles
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(scene_krylov_cycles PROPERTIES LABELS regression)
+
+# motor_ecoli.opts and hook_ecoli.opts are appended after a scene.
+add_test(NAME scene_motor_hook_ecoli
+  COMMAND $<TARGET_FILE:flagella> -options_file options/quick_single_ccw.opts
+          -options_file options/motor_ecoli.opts -options_file options/hook_ecoli.opts
+          -ts_max_steps 2 -output_dir ${CMAKE_BINARY_DIR}/scenes/motor_hook_ecoli
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(scene_motor_hook_ecoli PROPERTIES LABELS regression)
 
 # pair_stepping.opts is appended after a scene with contact.
 add_test(NAME scene_pair_stepping
@@ -153,6 +161,12 @@ flagella_add_test(fluid_output_np2 EXE test_fluid_output NP 2 LABELS unit)
 add_test(NAME bundling_criterion COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/test_bundling.py
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(bundling_criterion PROPERTIES LABELS unit)
+
+# The load-dependent motor laws and the hook (tests/test_motor_laws.py says what each checks).
+add_test(NAME motor_laws COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/test_motor_laws.py
+  $<TARGET_FILE:flagella>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(motor_laws PROPERTIES LABELS regression)
 
 # Every gtest of every test executable is selected by some registration's --gtest_filter.
 add_test(NAME gtest_coverage COMMAND bash ${PROJECT_SOURCE_DIR}/tests/gtest_coverage_test.sh

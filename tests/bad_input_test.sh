@@ -94,6 +94,19 @@ fi
 # A motor that turns more than 1/8 turn a step: fixed steps at set-up, adaptive ones as they grow.
 check "turns 2000 turns in a step of 2e-06 s, more than the limit of 1/8 turn per step" \
   -rod0_motor_frequency 1e9
+# Load-dependent motors without what their law needs, or with a curve that does not fall; hooks.
+check "-rod0_motor_law torque needs a torque: give -rod0_motor_torque" -rod_motor_law torque
+check "-rod0_motor_law curve needs -rod0_motor_stall_torque (g um^2/s^2) and" \
+  -rod_motor_law curve -rod_motor_stall_torque 1e-3
+check "-rod0_motor_stall_torque must be positive (the direction is -rod0_motor_direction), got -0.001" \
+  -rod_motor_law curve -rod_motor_stall_torque -1e-3 -rod_motor_zero_load_frequency 300
+check "-rod0_motor_zero_load_frequency must be above the knee (-rod0_motor_knee_frequency 175. Hz), got 150." \
+  -rod_motor_law curve -rod_motor_stall_torque 1e-3 -rod_motor_knee_frequency 175 \
+  -rod_motor_zero_load_frequency 150
+check "-rod_hook_length must be in [0, the rod's length 6.) um, got 7." -rod_hook_length 7
+check "-rod_hook_a1 must be positive, got 0" -rod_hook_length 0.1 -rod_hook_a1 0
+check "turns 0.6 turns in a step of 2e-06 s" -rod_motor_law curve -rod_motor_stall_torque 1e-3 \
+  -rod_motor_zero_load_frequency 3e5
 # Rods that start overlapping, or without their own positions.
 check "rods 0 and 1 start at the same motor position (5., 5., 2.) um" -rods 2 -rod_motor_position 5,5,2
 check "rods 0 and 1 overlap at the start: node 0 of rod 0 and node 0 of rod 1 are 0.02 um apart" \
@@ -132,6 +145,7 @@ stops() { # expected-fragment arguments...
 stops "rod 0's motor at 400 Hz (-rod0_motor_frequency) turns 0.4 turns in a step of 0.001 s" \
   -rod0_motor_frequency 400 -ts_type rosw -ts_adapt_type basic -ts_dt 1e-4 -ts_rtol 1e3 \
   -ts_atol 1e3 -ts_max_steps 20
+stops "exceeds -max_strain 0.05" -rod_motor_law torque -rod_motor_torque 1 -ts_max_steps 200
 
 # Valid input that must run (exit 0) without an error: flags without values, ours and PETSc's;
 # and the coarse-grid warning.

@@ -170,7 +170,22 @@ TEST(RodOptions, BadValuesAreErrors) {
       {"-rod_twist_energy double_well -rod_tau 0", PETSC_ERR_ARG_OUTOFRANGE},
       {"-rod1_motor_axis 0,0,0", PETSC_ERR_ARG_OUTOFRANGE},
       {"-rod_motor_position 1,2", PETSC_ERR_ARG_SIZ},
-      {"-rod_handedness sideways", PETSC_ERR_USER}, // PETSc's code for an unknown enum value
+      {"-rod_handedness sideways", PETSC_ERR_USER},   // PETSc's code for an unknown enum value
+      {"-rod_motor_law torque", PETSC_ERR_ARG_WRONG}, // a torque law without a torque
+      {"-rod_motor_law torque -rod0_motor_torque 1e-3", PETSC_ERR_ARG_WRONG}, // rod 1 has none
+      {"-rod_motor_law curve -rod_motor_zero_load_frequency 300", PETSC_ERR_ARG_WRONG},
+      {"-rod_motor_law curve -rod_motor_stall_torque -1e-3 -rod_motor_zero_load_frequency 300",
+       PETSC_ERR_ARG_OUTOFRANGE},
+      {"-rod_motor_law curve -rod_motor_stall_torque 1e-3 -rod_motor_knee_frequency 300 "
+       "-rod_motor_zero_load_frequency 300",
+       PETSC_ERR_ARG_OUTOFRANGE},
+      {"-rod_motor_law curve -rod_motor_stall_torque 1e-3 -rod_motor_knee_frequency -1 "
+       "-rod_motor_zero_load_frequency 300",
+       PETSC_ERR_ARG_OUTOFRANGE},
+      {"-rod_motor_law spin", PETSC_ERR_USER},
+      {"-rod_hook_length 6", PETSC_ERR_ARG_OUTOFRANGE},
+      {"-rod_hook_length -0.1", PETSC_ERR_ARG_OUTOFRANGE},
+      {"-rod_hook_length 0.1 -rod1_hook_a1 0", PETSC_ERR_ARG_OUTOFRANGE},
   };
   for (const auto &c : cases) {
     ScopedOptions options(c.args);
@@ -235,6 +250,74 @@ TEST(Motor, GeneralAxisFrameAndAngularVelocity) {
   const Vector3d D1_0 = TriadFromQuaternion(motor.Orientation(0)).col(0);
   const Vector3d D1_t = TriadFromQuaternion(motor.Orientation(1e-3)).col(0);
   EXPECT_GT(D1_0.cross(D1_t).dot(a), 0.4);
+}
+
+TEST(RodOptions, MotorLawsAndHook) {
+  ScopedOptions options(
+      "-rod_motor_law torque -rod_motor_torque 2e-3 -rod1_motor_torque -1e-3 "
+      "-rod2_motor_law curve -rod2_motor_stall_torque 1.3e-3 -rod2_motor_knee_frequency 175 "
+      "-rod2_motor_zero_load_frequency 300 -rod2_motor_direction cw -rod1_hook_length 0.1 "
+      "-rod1_hook_a1 3.5e-5 -rod2_hook_length 0.01");
+  RodSet rods;
+  ASSERT_EQ(ReadRods(3, h_paper, rods), 0);
+  const Motor &m0 = *rods.rods[0].motor, &m1 = *rods.rods[1].motor, &m2 = *rods.rods[2].motor;
+  EXPECT_FALSE(m0.Prescribed());
+  EXPECT_DOUBLE_EQ(m0.Torque(123), 2e-3);
+  EXPECT_DOUBLE_EQ(m1.Torque(-5), -1e-3);
+  EXPECT_DOUBLE_EQ(m2.Torque(-2 * pi * 100), -1.3e-3); // clockwise, on the plateau
+  EXPECT_DOUBLE_EQ(m2.Rate(), -2 * pi * 300);
+  // Hooks: 0.1 um / ds = 2.56 -> 3 segments; 0.01 um rounds to 0, but a hook has one at least.
+  EXPECT_EQ(rods.rods[0].material.hook_segments, 0);
+  EXPECT_EQ(rods.rods[1].material.hook_segments, 3);
+  EXPECT_DOUBLE_EQ(rods.rods[1].material.hook_a1, 3.5e-5);
+  EXPECT_DOUBLE_EQ(rods.rods[1].material.hook_a2, 3.5e-3); // the filament's
+  EXPECT_EQ(rods.rods[2].material.hook_segments, 1);
+}
+
+TEST(Motor, CurveTorqueAndRateOnBothBranches) {
+  // Stall 1e-3 up to 100 Hz, zero at 300 Hz; counterclockwise and its mirror image.
+  for (const int direction : {1, -1}) {
+    const TorqueSpeedCurveMotor motor(Vector3d::UnitZ(), 1e-3, 100, 300, direction);
+    const double s = direction, w = 2 * pi;
+    EXPECT_DOUBLE_EQ(motor.Torque(s * w * 50), s * 1e-3);
+    EXPECT_DOUBLE_EQ(motor.Torque(-s * w * 50), s * 1e-3); // turned backwards: stall torque
+    EXPECT_NEAR(motor.Torque(s * w * 200), s * 0.5e-3, 1e-15);
+    EXPECT_NEAR(motor.Torque(s * w * 300), 0, 1e-15);
+    EXPECT_NEAR(motor.Torque(s * w * 400), -s * 0.5e-3, 1e-15); // driven past zero load
+    // The root of zeta omega - T(omega) = rhs on each branch, and T does not increase.
+    const double zeta = 1e-5;
+    for (const double f : {-20.0, 30.0, 100.0, 150.0, 250.0, 350.0}) {
+      const double omega = s * w * f, rhs = zeta * omega - motor.Torque(omega);
+      EXPECT_NEAR(motor.SolveRate(rhs, zeta), omega, 1e-9 * w * 300) << f;
+      EXPECT_LE(s * motor.Torque(omega + s * w), s * motor.Torque(omega));
+    }
+  }
+  const ConstantTorqueMotor torque(Vector3d::UnitZ(), 2e-3);
+  EXPECT_DOUBLE_EQ(torque.SolveRate(1e-3, 1e-5), 300);
+}
+
+TEST(Motor, AngleOfTriadAndNodeTriad) {
+  const Vector3d axis(1, -2, 0.5);
+  const ConstantTorqueMotor motor(axis, 1e-3);
+  for (const double theta : {0.0, 0.3, -2.0, 3.1, 7.0}) {
+    EXPECT_NEAR(std::remainder(motor.AngleOf(motor.Triad(theta)) - theta, 2 * pi), 0, 1e-14);
+    EXPECT_LT((TriadFromQuaternion(motor.Triad(theta)).col(2) - axis.normalized()).norm(), 1e-15);
+    // A triad tilted off the axis goes back onto it at the same angle, with the sign of q.
+    const Quaterniond tilted =
+        Quaterniond(Eigen::AngleAxisd(0.01, Vector3d::UnitX())) * motor.Triad(theta);
+    for (const double sign : {1.0, -1.0}) {
+      Quaterniond q = tilted;
+      q.coeffs() *= sign;
+      const Quaterniond p = motor.NodeTriad(0, q);
+      EXPECT_GT(p.coeffs().dot(q.coeffs()), 0);
+      EXPECT_LT((TriadFromQuaternion(p).col(2) - axis.normalized()).norm(), 1e-15);
+      EXPECT_NEAR(std::remainder(motor.AngleOf(p) - theta, 2 * pi), 0, 0.02);
+    }
+  }
+  // The prescribed law's triad at time t is its rate times t.
+  const PrescribedRateMotor rate(axis, 100);
+  EXPECT_EQ(rate.NodeTriad(0.0123, Quaterniond::Identity()).coeffs(),
+            rate.Orientation(0.0123).coeffs());
 }
 
 TEST(RodState, LayoutInitialStateAndRoundTrip) {

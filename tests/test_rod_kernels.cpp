@@ -299,6 +299,51 @@ TEST(RodKernels, ForceIsMinusEnergyGradient) {
   }
 }
 
+TEST(RodKernels, HookSegmentsUseTheHooksModuli) {
+  // A straight rod bent by the same angle at one half point: inside the hook (k = 1 < 3) its
+  // moment is hook_a1 times the curvature about a straight rest, outside it a1 times the
+  // curvature minus kappa1; both rods are otherwise stress-free where they are straight.
+  RodMaterial m = PaperMaterial();
+  m.hook_segments = 3, m.hook_a1 = 3.5e-5, m.hook_a2 = 7e-5;
+  const double ds = 0.05, bend = 0.02; // rad
+  for (const std::size_t k : {std::size_t(1), std::size_t(6)}) {
+    const RodMaterial here = SegmentMaterial(m, k);
+    const bool hook = k < 3;
+    EXPECT_DOUBLE_EQ(here.a1, hook ? 3.5e-5 : m.a1);
+    EXPECT_DOUBLE_EQ(here.a2, hook ? 7e-5 : m.a2);
+    EXPECT_DOUBLE_EQ(here.a3, m.a3);
+    EXPECT_DOUBLE_EQ(here.kappa1, hook ? 0 : m.kappa1);
+    EXPECT_DOUBLE_EQ(here.tau, hook ? 0 : m.tau);
+    const Quaterniond q0 = Quaterniond::Identity();
+    const Quaterniond q1(Eigen::AngleAxisd(bend, Vector3d::UnitX()));
+    const HalfPoint hp =
+        ComputeHalfPoint(here, ds, Vector3d::Zero(),
+                         ds * TriadFromQuaternion(MidpointQuaternion(q0, q1)).col(2), q0, q1);
+    const double curvature = 2 * std::sin(bend / 2) / ds; // what the strains measure
+    EXPECT_NEAR(hp.Omega[0], curvature, 1e-12);
+    EXPECT_NEAR(hp.N_comp[0], here.a1 * (curvature - here.kappa1), 1e-15);
+  }
+  // The discrete rest rod is straight and untwisted along the hook, stress-free everywhere.
+  const RodNodes rest = DiscreteRestRod(m, ds, 20, Vector3d::Zero(), Quaterniond::Identity());
+  for (int k = 0; k <= 3; ++k) EXPECT_LT((rest.q[k].coeffs() - rest.q[0].coeffs()).norm(), 1e-15);
+  const RodLoads loads = Loads(m, ds, rest);
+  for (std::size_t k = 0; k < rest.size(); ++k) {
+    EXPECT_LT(loads.f[k].norm(), 1e-12) << k;
+    EXPECT_LT(loads.n[k].norm(), 1e-12) << k;
+  }
+  // The energy of the hook bent at half point 1 + 1/2 (the rest of the rod turned rigidly, the
+  // bent segment along its midpoint triad: no shear) uses the hook's modulus too.
+  const Eigen::AngleAxisd turn(0.02, Vector3d::UnitX()), half(0.01, Vector3d::UnitX());
+  RodNodes bent = rest;
+  for (std::size_t k = 2; k < bent.size(); ++k) {
+    bent.q[k] = Quaterniond(turn) * rest.q[k];
+    bent.X[k] = rest.X[1] + ds * (half * Vector3d::UnitZ()) + turn * (rest.X[k] - rest.X[2]);
+  }
+  const double w = 2 * std::sin(0.01) / ds;
+  EXPECT_NEAR(ElasticEnergy(m, ds, bent), 0.5 * ds * m.hook_a1 * w * w,
+              1e-9 * m.hook_a1 * w * w * ds);
+}
+
 TEST(RodKernels, EnergyOfAnalyticRodConvergesToIntegral) {
   const RodMaterial m = PaperMaterial();
   // Reference: the eq. 9 integral of the analytic configuration by composite Simpson.

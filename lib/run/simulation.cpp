@@ -830,8 +830,15 @@ PetscErrorCode Simulation::ReadCheckpoint(const std::string &path) {
     X[k] = Eigen::Vector3d(c.marker_positions[3 * k], c.marker_positions[3 * k + 1],
                            c.marker_positions[3 * k + 2]);
   markers_.Restore(std::move(X), c.marker_seed_time, (size_t)c.marker_seedings);
-  next_output_ = c.next_output;
-  next_checkpoint_ = c.next_checkpoint;
+  // A restart may shorten either interval: the next output or checkpoint is then the first
+  // multiple of the new interval after the checkpoint's time, not the old schedule's.
+  const auto next = [&](PetscReal restored, PetscReal every) {
+    return every > 0 && restored > c.time + every * (1 + 1e-9)
+               ? every * std::floor(c.time / every * (1 + 1e-12) + 1)
+               : restored;
+  };
+  next_output_ = next(c.next_output, params_.output_interval);
+  next_checkpoint_ = next(c.next_checkpoint, params_.checkpoint_interval);
   PetscCall(TSSetTime(ts_, c.time));
   PetscCall(TSSetStepNumber(ts_, c.step));
   // An adaptive step continues from the controller's last step; a fixed one is -ts_dt, so a run
