@@ -78,19 +78,29 @@ def window_mean(rows, key, t0, t1, rod=None):
     return sum(v) / len(v) if v else math.nan
 
 
+def angle_rate(rows, t0, t1, rod):
+    """The mean motor rate (Hz) over [t0, t1] from the unwrapped motor angle."""
+    mine = [r for r in rows if r["rod"] == str(rod) and t0 - 1e-9 <= float(r["time"]) <= t1]
+    a, b = mine[0], mine[-1]
+    return ((float(b["motor_angle"]) - float(a["motor_angle"]))
+            / (float(b["time"]) - float(a["time"])) / (2 * math.pi))
+
+
 def phase_summary(pairs, t_end, window):
-    """Motor phase (turns) at the end, its drift rate over the last window (turns/s) and its
-    range over that window."""
+    """Motor phase (turns) over the last window: its mean, its drift (turns/s, least squares)
+    and its range."""
     last = [r for r in pairs if float(r["time"]) >= t_end - window]
     phase = [float(r["motor_phase"]) / (2 * math.pi) for r in last]
     t = [float(r["time"]) for r in last]
-    drift = (phase[-1] - phase[0]) / (t[-1] - t[0]) if len(t) > 1 else math.nan
-    return phase[-1], drift, max(phase) - min(phase)
+    tm, pm = sum(t) / len(t), sum(phase) / len(phase)
+    drift = (sum((a - tm) * (b - pm) for a, b in zip(t, phase))
+             / max(sum((a - tm) ** 2 for a in t), 1e-300))
+    return pm, drift, max(phase) - min(phase)
 
 
 def report(args, table):
     print("| case | grid | outcome | first bundled (s) | t (s) | rates (Hz) | torques "
-          "(g um^2/s^2) | motor phase (turns) | phase drift (turns/s) | CPU (s) |")
+          "(g um^2/s^2) | mean motor phase (turns) | phase drift (turns/s) | CPU (s) |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for name in table:
         out = os.path.join(args.out, str(args.grid), name)
@@ -98,10 +108,9 @@ def report(args, table):
         if not rods:
             continue
         t_end = float(rods[-1]["time"])
-        t0 = t_end - args.final_window
+        t0 = t_end - (args.final_window if pairs else args.single_window)
         count = 1 + max(int(r["rod"]) for r in rods)
-        rates = ", ".join(f"{window_mean(rods, 'motor_frequency', t0, t_end, k):.1f}"
-                          for k in range(count))
+        rates = ", ".join(f"{angle_rate(rods, t0, t_end, k):.1f}" for k in range(count))
         torques = ", ".join(f"{window_mean(rods, 'motor_torque', t0, t_end, k):.3e}"
                             for k in range(count))
         outcome, first, phase, drift = "-", "-", "-", "-"
@@ -110,7 +119,7 @@ def report(args, table):
             outcome = b["outcome"]
             first = "-" if b["first_bundled"] is None else f"{b['first_bundled']:.3f}"
             end, d, span = phase_summary(pairs, t_end, args.final_window)
-            phase, drift = f"{end:.2f} (range {span:.2f})", f"{d:.2f}"
+            phase, drift = f"{end:.2f} (range {span:.2f})", f"{d:.2f}"  # mean over the window
         cpu = "-"
         segments = os.path.join(out, "segments.json")
         if os.path.exists(segments):
@@ -118,6 +127,39 @@ def report(args, table):
                 cpu = f"{sum(s['cpu'] for s in json.load(f)):.0f}"
         print(f"| {name} | {args.grid}^3 | {outcome} | {first} | {t_end:.3f} | {rates} | "
               f"{torques} | {phase} | {drift} | {cpu} |")
+
+
+def plot(args, table, path):
+    """Motor phase, motor rates (means over 10 ms) and distal separation of the pairs."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
+    for name in table:
+        rods, pairs = motor_rows(os.path.join(args.out, str(args.grid), name))
+        if not pairs:
+            continue
+        t = [1e3 * float(r["time"]) for r in pairs]
+        ax[0].plot(t, [float(r["motor_phase"]) / (2 * math.pi) for r in pairs], label=name)
+        ax[2].plot(t, [float(r["distal_separation"]) for r in pairs], label=name)
+        for k, style in ((0, "-"), (1, "--")):
+            mine = [r for r in rods if r["rod"] == str(k)]
+            tk = [float(r["time"]) for r in mine]
+            angle = [float(r["motor_angle"]) for r in mine]
+            step = 10  # outputs: 10 ms at the default output interval
+            ax[1].plot([1e3 * tk[i] for i in range(step, len(mine), step)],
+                       [(angle[i] - angle[i - step]) / (tk[i] - tk[i - step]) / (2 * math.pi)
+                        for i in range(step, len(mine), step)], style,
+                       color=ax[0].lines[-1].get_color(), label=name if k == 0 else None)
+    ax[0].set_ylabel("motor phase (turns)")
+    ax[1].set_ylabel("motor rate, 10 ms means (Hz)\n(rod 0 solid, rod 1 dashed)")
+    ax[2].set_ylabel("distal separation (um)")
+    ax[2].set_xlabel("time (ms)")
+    ax[0].legend(fontsize=7, ncol=2)
+    ax[0].set_title(f"LL CCW-CCW pairs with load-dependent motors, {args.grid}^3 grid")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    print(f"wrote {path}")
 
 
 def main():
@@ -132,6 +174,7 @@ def main():
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--archive", metavar="DIR")
     parser.add_argument("--report", action="store_true", help="run nothing: print the tables")
+    parser.add_argument("--plot", metavar="PNG", help="with --report: also plot the pairs")
     parser.add_argument("--dry-run", action="store_true")
     reproduce.add_bundling_arguments(parser)
     args = parser.parse_args()
@@ -144,6 +187,8 @@ def main():
     table = cases(args)
     if args.report:
         report(args, table)
+        if args.plot:
+            plot(args, table, args.plot)
         return
     os.makedirs(args.out, exist_ok=True)
     with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
