@@ -78,12 +78,18 @@ def window_mean(rows, key, t0, t1, rod=None):
     return sum(v) / len(v) if v else math.nan
 
 
+def slope(t, v):
+    """Least-squares slope of v against t."""
+    tm, vm = sum(t) / len(t), sum(v) / len(v)
+    return (sum((a - tm) * (b - vm) for a, b in zip(t, v))
+            / max(sum((a - tm) ** 2 for a in t), 1e-300))
+
+
 def angle_rate(rows, t0, t1, rod):
-    """The mean motor rate (Hz) over [t0, t1] from the unwrapped motor angle."""
+    """The mean motor rate (Hz) over [t0, t1]: the least-squares slope of the motor angle."""
     mine = [r for r in rows if r["rod"] == str(rod) and t0 - 1e-9 <= float(r["time"]) <= t1]
-    a, b = mine[0], mine[-1]
-    return ((float(b["motor_angle"]) - float(a["motor_angle"]))
-            / (float(b["time"]) - float(a["time"])) / (2 * math.pi))
+    return slope([float(r["time"]) for r in mine],
+                 [float(r["motor_angle"]) for r in mine]) / (2 * math.pi)
 
 
 def phase_summary(pairs, t_end, window):
@@ -92,10 +98,7 @@ def phase_summary(pairs, t_end, window):
     last = [r for r in pairs if float(r["time"]) >= t_end - window]
     phase = [float(r["motor_phase"]) / (2 * math.pi) for r in last]
     t = [float(r["time"]) for r in last]
-    tm, pm = sum(t) / len(t), sum(phase) / len(phase)
-    drift = (sum((a - tm) * (b - pm) for a, b in zip(t, phase))
-             / max(sum((a - tm) ** 2 for a in t), 1e-300))
-    return pm, drift, max(phase) - min(phase)
+    return sum(phase) / len(phase), slope(t, phase), max(phase) - min(phase)
 
 
 def report(args, table):
