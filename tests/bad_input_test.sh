@@ -98,9 +98,9 @@ check "turns 2000 turns in a step of 2e-06 s, more than the limit of 1/8 turn pe
 check "-rod0_motor_law torque needs a torque: give -rod0_motor_torque" -rod_motor_law torque
 check "-rod0_motor_law curve needs -rod0_motor_stall_torque (g um^2/s^2) and" \
   -rod_motor_law curve -rod_motor_stall_torque 1e-3
-check "-rod0_motor_stall_torque must be positive (the direction is -rod0_motor_direction), got -0.001" \
+check "-rod_motor_stall_torque must be positive (the direction is -rod0_motor_direction), got -0.001" \
   -rod_motor_law curve -rod_motor_stall_torque -1e-3 -rod_motor_zero_load_frequency 300
-check "-rod0_motor_zero_load_frequency must be above the knee (-rod0_motor_knee_frequency 175. Hz), got 150." \
+check "-rod_motor_zero_load_frequency must be above the knee (-rod_motor_knee_frequency 175. Hz), got 150." \
   -rod_motor_law curve -rod_motor_stall_torque 1e-3 -rod_motor_knee_frequency 175 \
   -rod_motor_zero_load_frequency 150
 check "-rod_hook_length must be in [0, the rod's length 6.) um, got 7." -rod_hook_length 7
@@ -121,6 +121,10 @@ check "rod 0's -rod0_a1 (or -rod_a1) is 0.0035 in the checkpoint, the options gi
 check "rod 0's -rod0_tau (or -rod_tau, signed by -rod_handedness) is -2.1475 in the checkpoint" \
   -rod0_handedness right -restart "$checkpoint"
 check "rod 0's -rod0_kappa1 (or -rod_kappa1) is 1.3057" -rod_kappa1 1.2 -restart "$checkpoint"
+check "rod 0's hook segments (-rod_hook_length / ds) is 0. in the checkpoint, the options give 1." \
+  -rod_hook_length 0.1 -restart "$checkpoint"
+check "-rod0_motor_torque is given, but -rod0_motor_law is rate, which does not use it" \
+  -rod0_motor_torque 1e-3
 check "the checkpoint's -fluid_model is stokes, the options give navier_stokes" \
   -fluid_model navier_stokes -restart "$checkpoint"
 check "the checkpoint is at t = 4e-06 s, and -ts_max_time 4e-06 s is not later" \

@@ -186,6 +186,12 @@ TEST(RodOptions, BadValuesAreErrors) {
       {"-rod_hook_length 6", PETSC_ERR_ARG_OUTOFRANGE},
       {"-rod_hook_length -0.1", PETSC_ERR_ARG_OUTOFRANGE},
       {"-rod_hook_length 0.1 -rod1_hook_a1 0", PETSC_ERR_ARG_OUTOFRANGE},
+      {"-rod_length 0.2 -rod_ds 0.05 -rod_hook_length 0.19", PETSC_ERR_ARG_OUTOFRANGE}, // all
+      {"-rod0_motor_torque 1e-3", PETSC_ERR_ARG_WRONG}, // the rate law does not use it
+      {"-rod_motor_law torque -rod_motor_torque 1e-3 -rod2_motor_knee_frequency 5",
+       PETSC_ERR_ARG_WRONG},
+      {"-rod_motor_law torque -rod_motor_torque 1e-3 -rod_motor_direction cw",
+       PETSC_ERR_ARG_WRONG}, // for all rods, but no rod's law uses it
   };
   for (const auto &c : cases) {
     ScopedOptions options(c.args);

@@ -326,6 +326,7 @@ TEST(RodKernels, HookSegmentsUseTheHooksModuli) {
   // The discrete rest rod is straight and untwisted along the hook, stress-free everywhere.
   const RodNodes rest = DiscreteRestRod(m, ds, 20, Vector3d::Zero(), Quaterniond::Identity());
   for (int k = 0; k <= 3; ++k) EXPECT_LT((rest.q[k].coeffs() - rest.q[0].coeffs()).norm(), 1e-15);
+  EXPECT_GT((rest.q[4].coeffs() - rest.q[0].coeffs()).norm(), 0.05); // the filament's helix
   const RodLoads loads = Loads(m, ds, rest);
   for (std::size_t k = 0; k < rest.size(); ++k) {
     EXPECT_LT(loads.f[k].norm(), 1e-12) << k;

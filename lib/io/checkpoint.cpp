@@ -124,6 +124,8 @@ PetscErrorCode WriteFile(MPI_Comm comm, const std::string &path, const Checkpoin
       }));
   PetscCall(WriteRootArray(viewer, comm, "rod_parameters", c.rod_parameters.data(),
                            (PetscInt)c.rod_parameters.size()));
+  PetscCall(WriteRootArray(viewer, comm, "hook_parameters", c.hook_parameters.data(),
+                           (PetscInt)c.hook_parameters.size()));
   PetscCall(PetscOptionsGetAll(nullptr, &options));
   PetscCall(PetscViewerHDF5WriteAttribute(viewer, "rods", "options", PETSC_STRING, options));
   PetscCall(PetscFree(options));
@@ -165,7 +167,8 @@ PetscErrorCode CheckpointWrite(MPI_Comm comm, const std::string &path, const Che
     PetscInt fluid = 0;
     if (c.fluid_velocity) PetscCall(VecGetSize(c.fluid_velocity, &fluid));
     const double need = 8.0 * (c.state.size() + c.tip_phase.size() + c.motor_angle.size() +
-                               c.marker_positions.size() + c.marker_seed_time.size() + fluid) +
+                               c.hook_parameters.size() + c.marker_positions.size() +
+                               c.marker_seed_time.size() + fluid) +
                         65536;
     const size_t slash = path.find_last_of('/');
     struct statvfs fs;
@@ -201,6 +204,11 @@ PetscErrorCode ReadHeader(MPI_Comm comm, const std::string &path, Checkpoint &c)
   if (has)
     PetscCall(ReadRootArray(viewer, comm, "rod_parameters", c.rod_parameters.data(),
                             (PetscInt)c.rod_parameters.size()));
+  PetscCall(PetscViewerHDF5HasDataset(viewer, "/hook_parameters", &has));
+  c.hook_parameters.assign(has ? Checkpoint::kHookParameters * c.rod_count : 0, 0.0);
+  if (has)
+    PetscCall(ReadRootArray(viewer, comm, "hook_parameters", c.hook_parameters.data(),
+                            (PetscInt)c.hook_parameters.size()));
   PetscCall(PetscViewerDestroy(&viewer));
   PetscFunctionReturn(0);
 }

@@ -9,9 +9,10 @@
 //   markers, marker_seedings, grid_n0, grid_n1, grid_n2 (0 without a grid), domain_length0..2
 //   (um), fluid_model (the FluidModelType), and options (the resolved options database as text)
 //   /rod_parameters    per rod: length, a1, a2, a3, b1, b2, b3, kappa1, kappa2, tau (signed)
-// Checkpoints written before domain_length, fluid_model, /rod_parameters and /motor_angle
-// existed are read with those unknown (domain_length 0, fluid_model -1, rod_parameters and
-// motor_angle empty).
+//   /hook_parameters   per rod: hook segments, hook_a1, hook_a2
+// Checkpoints written before domain_length, fluid_model, /rod_parameters, /hook_parameters and
+// /motor_angle existed are read with those unknown (domain_length 0, fluid_model -1, the
+// others empty).
 // A checkpoint is written as <path>.tmp and renamed when complete, so a crash or a full disk
 // ("no space left writing PATH") never leaves a truncated checkpoint under its final name.
 #pragma once
@@ -31,10 +32,10 @@ struct Checkpoint {
   std::array<PetscInt, 3> grid_n{};
   std::array<PetscReal, 3> domain_length{};
   PetscInt fluid_model = -1;
-  static constexpr int kRodParameters = 10;
+  static constexpr int kRodParameters = 10, kHookParameters = 3;
   // The data, on every rank.
   std::vector<PetscScalar> state, tip_phase, marker_positions, marker_seed_time, rod_parameters,
-      motor_angle;
+      hook_parameters, motor_angle;
   Vec fluid_velocity = nullptr; // written, or read into, when not null (not owned)
 };
 

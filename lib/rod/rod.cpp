@@ -19,6 +19,27 @@ const char *const MotorDirectionTypes[] = {"ccw", "cw", "MotorDirection", "MOTOR
 enum RodHandedness { ROD_HANDEDNESS_LEFT, ROD_HANDEDNESS_RIGHT };
 enum MotorLaw { MOTOR_LAW_RATE, MOTOR_LAW_TORQUE, MOTOR_LAW_CURVE };
 enum MotorDirection { MOTOR_DIRECTION_CCW, MOTOR_DIRECTION_CW };
+// The options that only a load-dependent law reads, as bits.
+enum MotorOption : unsigned { kTorque = 1, kStall = 2, kKnee = 4, kZeroLoad = 8, kDirection = 16 };
+const unsigned kCurveOptions = kStall | kKnee | kZeroLoad | kDirection;
+const char *MotorOptionName(unsigned bit) {
+  switch (bit) {
+  case kTorque:
+    return "motor_torque";
+  case kStall:
+    return "motor_stall_torque";
+  case kKnee:
+    return "motor_knee_frequency";
+  case kZeroLoad:
+    return "motor_zero_load_frequency";
+  default:
+    return "motor_direction";
+  }
+}
+// The options the law reads.
+unsigned MotorOptionsOfLaw(int law) {
+  return law == MOTOR_LAW_TORQUE ? kTorque : law == MOTOR_LAW_CURVE ? kCurveOptions : 0;
+}
 enum RodTwistEnergy { ROD_TWIST_ENERGY_STANDARD, ROD_TWIST_ENERGY_DOUBLE_WELL };
 
 // The raw option values of one rod, in the units of the option list in rod.hpp.
@@ -35,8 +56,8 @@ struct RodOptionValues {
   PetscEnum motor_law = (PetscEnum)MOTOR_LAW_RATE;
   PetscEnum motor_direction = (PetscEnum)MOTOR_DIRECTION_CCW;
   PetscReal motor_torque = 0, stall_torque = 0, knee_frequency = 0, zero_load_frequency = 0;
-  PetscBool motor_torque_set = PETSC_FALSE, stall_torque_set = PETSC_FALSE,
-            zero_load_set = PETSC_FALSE;
+  unsigned motor_set = 0; // the MotorOption values given, here or for all rods
+  unsigned motor_own = 0; // those given under this block's own prefix
   PetscReal hook_length = 0, hook_a1 = 0, hook_a2 = 0;
   PetscBool hook_a1_set = PETSC_FALSE, hook_a2_set = PETSC_FALSE; // unset: the filament's
 };
@@ -102,35 +123,41 @@ PetscErrorCode ReadRodOptions(MPI_Comm comm, const char *prefix, const char *tit
   PetscCall(PetscOptionsRealArray(
       "-motor_axis", "Motor axis x,y,z (D3 of the motor node; normalized), default 0,0,1",
       "RodSetFromOptions", axis, &axis_option.n, &axis_option.set));
-  PetscCall(PetscOptionsReal("-motor_frequency",
-                             "Motor rate (Hz); > 0 counterclockwise seen from the free end",
-                             "RodSetFromOptions", v.motor_frequency, &v.motor_frequency, nullptr));
+  PetscCall(
+      PetscOptionsReal("-motor_frequency",
+                       "Rate law: motor rate (Hz); > 0 counterclockwise seen from the free end "
+                       "(the load-dependent laws ignore it)",
+                       "RodSetFromOptions", v.motor_frequency, &v.motor_frequency, nullptr));
   PetscCall(PetscOptionsEnum("-motor_law",
                              "Motor law: rate (prescribed -motor_frequency), torque (constant "
                              "-motor_torque) or curve (torque-speed curve)",
                              "RodSetFromOptions", MotorLawTypes, v.motor_law, &v.motor_law,
                              nullptr));
   PetscBool set;
+  v.motor_own = 0;
   PetscCall(PetscOptionsReal("-motor_torque",
                              "Torque of the torque law (g um^2/s^2; > 0 counterclockwise seen "
                              "from the free end)",
                              "RodSetFromOptions", v.motor_torque, &v.motor_torque, &set));
-  v.motor_torque_set = (PetscBool)(v.motor_torque_set || set);
+  if (set) v.motor_own |= kTorque;
   PetscCall(PetscOptionsReal("-motor_stall_torque",
                              "Curve law: torque from rest up to the knee (g um^2/s^2)",
                              "RodSetFromOptions", v.stall_torque, &v.stall_torque, &set));
-  v.stall_torque_set = (PetscBool)(v.stall_torque_set || set);
+  if (set) v.motor_own |= kStall;
   PetscCall(PetscOptionsReal("-motor_knee_frequency",
                              "Curve law: speed (Hz) up to which the torque is the stall torque; "
                              "0 gives a straight line",
-                             "RodSetFromOptions", v.knee_frequency, &v.knee_frequency, nullptr));
+                             "RodSetFromOptions", v.knee_frequency, &v.knee_frequency, &set));
+  if (set) v.motor_own |= kKnee;
   PetscCall(PetscOptionsReal(
       "-motor_zero_load_frequency", "Curve law: speed (Hz) at which the torque falls to zero",
       "RodSetFromOptions", v.zero_load_frequency, &v.zero_load_frequency, &set));
-  v.zero_load_set = (PetscBool)(v.zero_load_set || set);
+  if (set) v.motor_own |= kZeroLoad;
   PetscCall(PetscOptionsEnum(
       "-motor_direction", "Curve law: direction, ccw or cw seen from the free end",
-      "RodSetFromOptions", MotorDirectionTypes, v.motor_direction, &v.motor_direction, nullptr));
+      "RodSetFromOptions", MotorDirectionTypes, v.motor_direction, &v.motor_direction, &set));
+  if (set) v.motor_own |= kDirection;
+  v.motor_set |= v.motor_own;
   PetscCall(PetscOptionsReal("-hook_length",
                              "Length of the flexible hook at the motor (um), rounded to whole "
                              "segments (at least one); 0: no hook",
@@ -162,39 +189,48 @@ PetscErrorCode CheckPositive(MPI_Comm comm, const char *prefix, const char *name
   PetscFunctionReturn(0);
 }
 
-// The motor law's values: each law has what it needs, and a curve falls from its knee.
+// The motor law's values of rod `prefix`: each law has what it needs and nothing it ignores
+// (given for this rod), and a curve falls from its knee. A value is named with the prefix it
+// was given under (this rod's, or rod_ for all rods).
 PetscErrorCode ValidateMotorOptions(MPI_Comm comm, const char *prefix, const RodOptionValues &v) {
+  const int law = (int)v.motor_law;
+  const auto from = [&](unsigned bit) { return v.motor_own & bit ? prefix : "rod_"; };
   PetscFunctionBeginUser;
-  if ((int)v.motor_law == MOTOR_LAW_TORQUE) {
-    PetscCheck(v.motor_torque_set, comm, PETSC_ERR_ARG_WRONG,
+  const unsigned ignored = v.motor_own & ~MotorOptionsOfLaw(law);
+  for (unsigned bit = 1; bit <= kDirection; bit <<= 1)
+    PetscCheck(!(ignored & bit), comm, PETSC_ERR_ARG_WRONG,
+               "-%s%s is given, but -%smotor_law is %s, which does not use it", prefix,
+               MotorOptionName(bit), prefix, MotorLawTypes[law]);
+  if (law == MOTOR_LAW_TORQUE) {
+    PetscCheck(v.motor_set & kTorque, comm, PETSC_ERR_ARG_WRONG,
                "-%smotor_law torque needs a torque: give -%smotor_torque (g um^2/s^2)", prefix,
                prefix);
     PetscCheck(std::isfinite(v.motor_torque), comm, PETSC_ERR_ARG_OUTOFRANGE,
-               "-%smotor_torque must be finite, got %g", prefix, (double)v.motor_torque);
+               "-%smotor_torque must be finite, got %g", from(kTorque), (double)v.motor_torque);
   }
-  if ((int)v.motor_law != MOTOR_LAW_CURVE) PetscFunctionReturn(0);
-  PetscCheck(v.stall_torque_set && v.zero_load_set, comm, PETSC_ERR_ARG_WRONG,
+  if (law != MOTOR_LAW_CURVE) PetscFunctionReturn(0);
+  PetscCheck((v.motor_set & kStall) && (v.motor_set & kZeroLoad), comm, PETSC_ERR_ARG_WRONG,
              "-%smotor_law curve needs -%smotor_stall_torque (g um^2/s^2) and "
              "-%smotor_zero_load_frequency (Hz)",
              prefix, prefix, prefix);
   PetscCheck(std::isfinite(v.stall_torque) && v.stall_torque > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-%smotor_stall_torque must be positive (the direction is -%smotor_direction), got %g",
-             prefix, prefix, (double)v.stall_torque);
+             from(kStall), prefix, (double)v.stall_torque);
   PetscCheck(std::isfinite(v.knee_frequency) && v.knee_frequency >= 0, comm,
              PETSC_ERR_ARG_OUTOFRANGE,
              "-%smotor_knee_frequency must be >= 0 (the direction is -%smotor_direction), got %g",
-             prefix, prefix, (double)v.knee_frequency);
+             from(kKnee), prefix, (double)v.knee_frequency);
   PetscCheck(std::isfinite(v.zero_load_frequency) && v.zero_load_frequency > v.knee_frequency, comm,
              PETSC_ERR_ARG_OUTOFRANGE,
              "-%smotor_zero_load_frequency must be above the knee (-%smotor_knee_frequency %g "
              "Hz), got %g",
-             prefix, prefix, (double)v.knee_frequency, (double)v.zero_load_frequency);
+             from(kZeroLoad), from(kKnee), (double)v.knee_frequency, (double)v.zero_load_frequency);
   PetscFunctionReturn(0);
 }
 
 // Validates one block of values read under `prefix` (the defaults have been validated with
-// the prefix they were read under, so any bad value was set with this prefix).
-// The motor law is checked per rod only (a law for all rods may take its values per rod).
+// the prefix they were read under, so any bad value was set with this prefix). The motor law
+// is checked per rod only (a law for all rods may take its values per rod).
 PetscErrorCode ValidateRodOptions(MPI_Comm comm, const char *prefix, const RodOptionValues &v,
                                   bool per_rod) {
   PetscFunctionBeginUser;
@@ -302,6 +338,7 @@ PetscErrorCode RodSetFromOptions(MPI_Comm comm, PetscInt K, PetscReal h, RodSet 
              (double)h);
   PetscCall(ValidateRodOptions(comm, "rod_", common, false));
   rods.rods.clear();
+  unsigned used_by_a_law = 0;
   for (PetscInt i = 0; i < K; ++i) {
     const std::string prefix = "rod" + std::to_string(i) + "_";
     const std::string title = "Kirchhoff rod " + std::to_string(i) + " options (override rod_)";
@@ -309,7 +346,17 @@ PetscErrorCode RodSetFromOptions(MPI_Comm comm, PetscInt K, PetscReal h, RodSet 
     PetscCall(ReadRodOptions(comm, prefix.c_str(), title.c_str(), v));
     PetscCall(ValidateRodOptions(comm, prefix.c_str(), v, true));
     rods.rods.push_back(ParamsFromValues(v));
+    used_by_a_law |= MotorOptionsOfLaw((int)v.motor_law);
+    const RodParams &p = rods.rods.back();
+    PetscCheck(p.material.hook_segments < p.M - 1, comm, PETSC_ERR_ARG_OUTOFRANGE,
+               "-%shook_length %g um is all %" PetscInt_FMT " segments of the rod; a hook is its "
+               "first segments, not all of it",
+               prefix.c_str(), (double)v.hook_length, p.M - 1);
   }
+  const unsigned unused = common.motor_own & ~used_by_a_law;
+  for (unsigned bit = 1; bit <= kDirection && K > 0; bit <<= 1)
+    PetscCheck(!(unused & bit), comm, PETSC_ERR_ARG_WRONG,
+               "-rod_%s is given, but no rod's -rod<i>_motor_law uses it", MotorOptionName(bit));
   RodSetFinalize(rods);
   PetscFunctionReturn(0);
 }

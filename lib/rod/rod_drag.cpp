@@ -50,7 +50,9 @@ PetscErrorCode CreateJacobianPattern(MPI_Comm comm, const RodSet &rods, Mat *J) 
     for (PetscInt k = 0; k < M; ++k) {
       PetscInt rows[kRodNodeDof], cols[3 * kRodNodeDof], ncols = 0;
       for (PetscInt d = 0; d < kRodNodeDof; ++d) rows[d] = kRodNodeDof * (rods.offset[r] + k) + d;
-      for (PetscInt j = std::max<PetscInt>(k - 1, 0); j <= std::min<PetscInt>(k + 1, M - 1); ++j) {
+      // A load-dependent motor node turns against node 1, whose rate depends on node 2.
+      const PetscInt last = k == 0 && !rods.rods[r].motor->Prescribed() ? 2 : k + 1;
+      for (PetscInt j = std::max<PetscInt>(k - 1, 0); j <= std::min<PetscInt>(last, M - 1); ++j) {
         for (PetscInt d = 0; d < kRodNodeDof; ++d) {
           cols[ncols++] = kRodNodeDof * (rods.offset[r] + j) + d;
         }

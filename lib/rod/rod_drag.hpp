@@ -61,7 +61,8 @@ struct LocalDragProblem {
   MatFDColoring fdc = nullptr; // its finite-difference coloring
 };
 
-// Creates problem.J (block-tridiagonal pattern: 7x7 blocks, node k couples to k-1..k+1
+// Creates problem.J (block-tridiagonal pattern: 7x7 blocks, node k couples to k-1..k+1, and
+// a load-dependent motor node to node 2 too
 // within a rod) and its finite-difference coloring on `comm`. Different rods get different
 // colours, so loads that couple rods (repulsion) change only entries outside the pattern:
 // J is then the exact within-rod part of the Jacobian.

@@ -229,6 +229,7 @@ PetscErrorCode Simulation::SetupRods() {
   PetscCall(RodStateSetInitial(rods_, 0, Y_));
   motor_angle_.assign(rods_.rods.size(), 0.0);
   motor_rate_.assign(rods_.rods.size(), 0.0);
+  motor_check_rate_.assign(rods_.rods.size(), 0.0);
   for (size_t r = 0; r < rods_.rods.size(); ++r)
     if (rods_.rods[r].motor->Prescribed()) motor_rate_[r] = rods_.rods[r].motor->Rate();
   PetscCall(CheckRodPlacement());
@@ -353,6 +354,13 @@ void Simulation::UpdateMotors(PetscReal t, Vec Y) {
     const double turn = std::remainder(theta - motor_angle_[r], 2 * M_PI);
     motor_angle_[r] += turn;
     if (t > t_prev_) motor_rate_[r] = turn / (t - t_prev_);
+    // The aliasing check reads the rate of the step's last right-hand side too: a step that
+    // turns more than half a turn looks slow from its angles.
+    motor_check_rate_[r] = std::abs(motor_rate_[r]);
+    const std::vector<RodVelocities> &last = coupling_.Velocities();
+    if (fluid_ && r < last.size() && !last[r].Omega.empty())
+      motor_check_rate_[r] =
+          std::max(motor_check_rate_[r], std::abs(last[r].Omega[0].dot(motor.Axis())));
   }
   VecRestoreArrayRead(Y, &y);
 }
@@ -494,6 +502,7 @@ PetscErrorCode Simulation::PreStep(TS ts) {
   PetscCall(TSGetApplicationContext(ts, &sim));
   PetscCall(TSGetSolution(ts, &Y));
   PetscCall(VecCopy(Y, sim->Y_prev_));
+  sim->motor_angle_prev_ = sim->motor_angle_;
   PetscCall(TSGetTime(ts, &sim->t_prev_));
   PetscCall(TSGetTimeStep(ts, &sim->dt_prev_));
   PetscCall(TSGetStepNumber(ts, &sim->step_prev_));
@@ -704,6 +713,9 @@ PetscErrorCode Simulation::WriteCheckpoint(PetscInt step, PetscReal t, PetscReal
   c.domain_length = box_length_;
   c.fluid_model = (PetscInt)fluid_params_.model;
   c.rod_parameters = RodParameters();
+  for (const RodParams &p : rods_.rods)
+    c.hook_parameters.insert(c.hook_parameters.end(), {(PetscScalar)p.material.hook_segments,
+                                                       p.material.hook_a1, p.material.hook_a2});
   PetscCall(VecGetSize(Y, &n));
   PetscCall(VecGetArrayRead(Y, &y));
   c.state.assign(y, y + n);
@@ -797,6 +809,16 @@ PetscErrorCode Simulation::ReadCheckpoint(const std::string &path) {
                k + 1 == Checkpoint::kRodParameters ? ", signed by -rod_handedness" : "",
                (double)c.rod_parameters[i], (double)here[i]);
   }
+  for (size_t i = 0; i < c.hook_parameters.size(); ++i) {
+    const size_t r = i / Checkpoint::kHookParameters, k = i % Checkpoint::kHookParameters;
+    const RodMaterial &m = rods_.rods[r].material;
+    const PetscScalar value[] = {(PetscScalar)m.hook_segments, m.hook_a1, m.hook_a2};
+    static const char *const what[] = {"hook segments (-rod_hook_length / ds)", "hook_a1",
+                                       "hook_a2"};
+    PetscCheck(c.hook_parameters[i] == value[k], comm_, PETSC_ERR_ARG_INCOMP,
+               "-restart %s: rod %zu's %s is %g in the checkpoint, the options give %g",
+               path.c_str(), r, what[k], (double)c.hook_parameters[i], (double)value[k]);
+  }
   for (int d = 0; d < 3; ++d) {
     const PetscInt here = have_grid_ ? grid_.n[d] : 0;
     PetscCheck(c.grid_n[d] == here, comm_, PETSC_ERR_ARG_INCOMP,
@@ -830,12 +852,12 @@ PetscErrorCode Simulation::ReadCheckpoint(const std::string &path) {
     X[k] = Eigen::Vector3d(c.marker_positions[3 * k], c.marker_positions[3 * k + 1],
                            c.marker_positions[3 * k + 2]);
   markers_.Restore(std::move(X), c.marker_seed_time, (size_t)c.marker_seedings);
-  // A restart may shorten either interval: the next output or checkpoint is then the first
-  // multiple of the new interval after the checkpoint's time, not the old schedule's.
+  // A restart may change either interval (or start one the run had not): the next output or
+  // checkpoint is then the first multiple of the new interval after the checkpoint's time (as
+  // WriteDue counts it), not the old schedule's.
   const auto next = [&](PetscReal restored, PetscReal every) {
-    return every > 0 && restored > c.time + every * (1 + 1e-9)
-               ? every * std::floor(c.time / every * (1 + 1e-12) + 1)
-               : restored;
+    const bool off = restored <= c.time + 1e-9 * every || restored > c.time + every * (1 + 1e-9);
+    return every > 0 && off ? every * (std::floor(c.time / every + 1e-9) + 1) : restored;
   };
   next_output_ = next(c.next_output, params_.output_interval);
   next_checkpoint_ = next(c.next_checkpoint, params_.checkpoint_interval);
@@ -893,6 +915,7 @@ PetscErrorCode Simulation::Run() {
     PetscCall(WriteCheckpoint(step, t, dt, Y_));
     PetscCall(Summarize("stopped", step, t, true));
   } else if (Stopped()) {
+    motor_angle_ = motor_angle_prev_; // of the last good state, as Y_prev_
     PetscCall(WriteCheckpoint(step_prev_, t_prev_, dt_prev_, Y_prev_));
     PetscCall(Summarize("stopped", step_prev_, t_prev_, true));
   } else {

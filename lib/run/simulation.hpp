@@ -145,6 +145,8 @@ private:
   // Each rod's motor: the unwrapped angle (rad, kept by checkpoints) and its rate (rad/s; of a
   // load-dependent motor, the mean over the last step).
   std::vector<double> motor_angle_, motor_rate_;
+  std::vector<double> motor_angle_prev_; // before the current step, as Y_prev_
+  std::vector<double> motor_check_rate_; // |rate| (rad/s) that the aliasing check reads
 };
 
 } // namespace flagella
