@@ -53,13 +53,7 @@ def cases(args):
                                       "time": args.time, "extra": curve_pair(p), "df": p}
     table["pair_hook"] = {"scene": "pair_ll_ccw_ccw.opts", "paper": "bundle",
                           "time": args.time, "extra": HOOK}
-    if args.cases:
-        wanted = args.cases.split(",")
-        unknown = [c for c in wanted if c not in table]
-        if unknown:
-            sys.exit(f"motors: unknown case(s) {', '.join(unknown)}; known: {', '.join(table)}")
-        table = {c: table[c] for c in wanted}
-    return table
+    return reproduce.select_cases(table, args.cases, "motors")
 
 
 def motor_rows(out):
@@ -133,7 +127,7 @@ def report(args, table):
 
 
 def plot(args, table, path):
-    """Motor phase, motor rates (means over 10 ms) and distal separation of the pairs."""
+    """Motor phase, motor rates (means over 50 ms) and distal separation of the pairs."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -149,13 +143,13 @@ def plot(args, table, path):
             mine = [r for r in rods if r["rod"] == str(k)]
             tk = [float(r["time"]) for r in mine]
             angle = [float(r["motor_angle"]) for r in mine]
-            step = 10  # outputs: 10 ms at the default output interval
+            step = 50  # outputs: 50 ms at the default output interval (several turns)
             ax[1].plot([1e3 * tk[i] for i in range(step, len(mine), step)],
                        [(angle[i] - angle[i - step]) / (tk[i] - tk[i - step]) / (2 * math.pi)
                         for i in range(step, len(mine), step)], style,
                        color=ax[0].lines[-1].get_color(), label=name if k == 0 else None)
     ax[0].set_ylabel("motor phase (turns)")
-    ax[1].set_ylabel("motor rate, 10 ms means (Hz)\n(rod 0 solid, rod 1 dashed)")
+    ax[1].set_ylabel("motor rate, 50 ms means (Hz)\n(rod 0 solid, rod 1 dashed)")
     ax[2].set_ylabel("distal separation (um)")
     ax[2].set_xlabel("time (ms)")
     ax[0].legend(fontsize=7, ncol=2)

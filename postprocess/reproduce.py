@@ -70,13 +70,19 @@ def cases(args):
         table[name] = {"scene": "pair_ll_ccw_100_102.opts", "extra":
                        ["-rod1_motor_frequency", f"{100 + df:g}"],
                        "paper": "transient bundle", "time": args.lifetime_time, "df": df}
-    if args.cases:
-        wanted = args.cases.split(",")
-        unknown = [c for c in wanted if c not in table]
-        if unknown:
-            sys.exit(f"reproduce: unknown case(s) {', '.join(unknown)}; known: {', '.join(table)}")
-        table = {c: table[c] for c in wanted}
-    return table
+    return select_cases(table, args.cases, "reproduce")
+
+
+def select_cases(table, cases, program):
+    """The cases of table named in the comma-separated `cases` (all if empty), in that order;
+    an unknown name ends the program with a message naming it and the known ones."""
+    if not cases:
+        return table
+    wanted = cases.split(",")
+    unknown = [c for c in wanted if c not in table]
+    if unknown:
+        sys.exit(f"{program}: unknown case(s) {', '.join(unknown)}; known: {', '.join(table)}")
+    return {c: table[c] for c in wanted}
 
 
 def read_csv(path):
