@@ -81,7 +81,9 @@ def main():
             else:  # two points would fix a + b / df exactly: fit b / df and leave R^2 open
                 a, b, r2 = 0.0, float(x @ y / (x @ x)), float("nan")
             xs = np.geomspace(x.min() / 1.5, x.max() * 1.5, 50)
-            fit = f"{grid}^3: lifetime = {a:.3f} s + {b:.3f} s Hz / df (R^2 {r2:.3f})"
+            fit = (f"{grid}^3: lifetime = {a:.3f} s + {b:.3f} s Hz / df (R^2 {r2:.3f})"
+                   if len(x) >= 3 else
+                   f"{grid}^3: lifetime = {b:.3f} s Hz / df (two points, least squares)")
             ax_life.plot(xs, a + b * xs, ":", label=fit)
             print(fit)
     ax_sep.axhline(args.bundle_separation, color="k", lw=0.8)
