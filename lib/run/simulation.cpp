@@ -319,7 +319,8 @@ PetscErrorCode Simulation::CheckMotorStep(PetscReal dt, std::string *why) {
   for (size_t r = 0; r < rods_.rods.size(); ++r) {
     const Motor &motor = *rods_.rods[r].motor;
     const double rate =
-        std::abs(motor.Prescribed() || !why ? motor.Rate() : motor_rate_[r]) / (2 * M_PI); // Hz
+        (motor.Prescribed() || !why ? std::abs(motor.Rate()) : motor_check_rate_[r]) /
+        (2 * M_PI); // Hz
     const double turns = rate * dt;
     if (turns <= kMaxMotorTurnsPerStep) continue;
     std::ostringstream msg;
