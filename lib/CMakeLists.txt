@@ -28,5 +28,6 @@ add_library(flagella_io io/vtk_output.cpp io/fluid_output.cpp io/checkpoint.cpp 
 target_link_libraries(flagella_io PUBLIC flagella_grid Eigen3::Eigen PkgConfig::HDF5
   PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOParallelXML VTK::ParallelMPI)
 
-add_library(flagella_run run/simulation.cpp run/implicit_split.cpp run/run_output.cpp run/markers.cpp)
+add_library(flagella_run run/simulation.cpp run/implicit_split.cpp run/run_output.cpp run/markers.cpp
+            run/multirate.cpp)
 target_link_libraries(flagella_run PUBLIC flagella_ib flagella_io)

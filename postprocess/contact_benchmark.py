@@ -2,7 +2,7 @@
 """Time steps of rods in contact: each stepping variant from an archived bundle, against a reference.
 
 Every variant (rosw 2m with the contacts implicit, options/pair_stepping.opts, unless it says
-"before") continues an archived bundle (--run: the 64^3 LL CCW-CCW one at t = 0.5 s by
+"before" or "mri") continues an archived bundle (--run: the 64^3 LL CCW-CCW one at t = 0.5 s by
 default, or the 96^3 one at t = 0.3 s) for --window seconds
 with its own time stepping, one run at a time, and is compared with the reference run over the
 same window. For each variant it prints a Markdown row: mean dt, ms per step, simulated seconds
@@ -42,6 +42,15 @@ VARIANTS = {
                     "options/pair_stepping.opts: fixed 3e-5 s"),
     "fixed_4e-5": (["-ts_adapt_type", "none", "-ts_dt", "4e-5"], "fixed 4e-5 s"),
 }
+# The multirate step (-ts_type mri): a fixed step dt with the fluid solved twice, the rods and
+# their contacts in `substeps` inner rosw 2m steps, the Jacobian once per fast solve
+# (-ts_mri_jacobian_lag = substeps; SPEED_ACCURACY.md section 5).
+for dt, substeps in (("4e-5", 8), ("4e-5", 4), ("5e-5", 10), ("1e-4", 20), ("1e-4", 10), ("1e-4", 5),
+                     ("2e-4", 20), ("2e-4", 10)):
+    VARIANTS[f"mri_{dt}_{substeps}"] = (
+        ["-ts_type", "mri", "-ts_adapt_type", "none", "-ts_dt", dt, "-ts_mri_substeps",
+         str(substeps), "-ts_mri_jacobian_lag", str(substeps), "-allow_unused_options"],
+        f"mri {dt} s, {substeps} substeps, Jacobian once per fast solve")
 
 
 def read_csv(path, header):
@@ -72,11 +81,12 @@ def run(name, extra, args, t0, step0):
     header_pairs = open(os.path.join(args.run, "pairs.csv")).readline().strip().split(",")
     rods = read_csv(os.path.join(out, "rods.csv"), header_rods)
     pairs = read_csv(os.path.join(out, "pairs.csv"), header_pairs)
-    steps = int(rods[-1]["step"]) - step0
-    reached = rods[-1]["time"]
+    # A variant that stops before its first output has no rows.
+    steps = int(rods[-1]["step"]) - step0 if rods else 0
+    reached = rods[-1]["time"] if rods else t0
     result = {"variant": name, "status": status, "wall": wall, "steps": steps,
-              "reached": reached, "mean_dt": (reached - t0) / steps,
-              "ms_per_step": 1e3 * wall / steps, "sim_per_hour": (reached - t0) / wall * 3600}
+              "reached": reached, "mean_dt": (reached - t0) / steps if steps else float("nan"),
+              "ms_per_step": 1e3 * wall / steps if steps else float("nan"), "sim_per_hour": (reached - t0) / wall * 3600}
     window = lambda row: row["time"] >= t0 + 0.01 - 1e-9
     result["separation"] = [p["distal_separation"] for p in pairs if window(p)]
     result["linking"] = [p["linking_number"] for p in pairs if window(p)]

@@ -48,6 +48,9 @@ check "-rod_a1 must be positive, got -1" -rod_a1 -1
 check "-rod_b3 must be positive" -rod_b3 0
 check "-fluid_mu: viscosity must be positive" -fluid_mu 0
 check "-ib_local_mobility_scale must be positive, got 0" -ib_local_mobility_scale 0
+check "-ts_mri_substeps must be at least 1, got 0" -ts_type mri -ts_mri_substeps 0
+check "-ts_mri_jacobian_lag must be at least 1, got 0" -ts_type mri -ts_mri_jacobian_lag 0
+check "-ts_type mri takes fixed steps: give -ts_adapt_type none" -ts_type mri -ts_adapt_type basic
 check "-ib_repulsion_jacobian_reach must be at least 1 (a multiple of D), got 0.5" -ib_repulsion_jacobian_reach 0.5
 check "-ib_repulsion_jacobian_steps must be non-negative, got -1" -ib_repulsion_jacobian_steps -1
 check "-ib_kernel_width must be an integer in [1, 8], got 0" -ib_kernel_width 0

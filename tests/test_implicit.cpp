@@ -248,6 +248,19 @@ TEST(RodsInContact, PressedRodsStepStablyAtFiveTimesTheOldLimitAndDoNotPenetrate
   }
 }
 
+TEST(RodsInContact, TheMultirateStepRunsPressedRodsAtTenTimesTheOldLimitWithoutPenetration) {
+  // -ts_type mri: the fluid twice per step of 2e-4 s (ten times the step at which the scheme
+  // before stops), the rods and their contact in 10 substeps of 2e-5 s with the Jacobian at
+  // every substep (the default). With the Jacobian kept over 2 substeps, pairs that come into
+  // contact in between meet the spring explicitly: it stops itself.
+  const double D = 0.3125;
+  const std::string mri = "-allow_unused_options -ts_type mri -ts_dt 2e-4 -ts_mri_substeps 10 ";
+  const std::vector<double> d = PressedContactDistances(mri);
+  ASSERT_EQ(d.size(), 6u);
+  EXPECT_GT(*std::min_element(d.begin(), d.end()), 0.99 * D);
+  EXPECT_TRUE(PressedContactDistances(mri + "-ts_mri_jacobian_lag 2").empty());
+}
+
 // Observed orders in dt of a fixed-step TS type: errors at the end of 2 ms (the rod coiling
 // from straight) at dt, dt/2, dt/4 against a run at dt/16.
 std::vector<double> ObservedOrders(const std::string &type, double dt) {
@@ -278,6 +291,17 @@ TEST(Convergence, SplitRosenbrockIsSecondOrderInDt) {
   for (double order : ObservedOrders("rosw -ts_rosw_type theta1", 1e-5)) {
     EXPECT_GT(order, 0.8);
     EXPECT_LT(order, 1.3);
+  }
+}
+
+TEST(Convergence, MultirateStepConvergesInItsStep) {
+  // -ts_type mri with 4 substeps per step: second order for a slow part without stiff modes,
+  // but G - L holds the node-scale response that the line mobility of L overestimates (twice,
+  // by -ib_local_mobility_scale), and the frozen forcing reduces the order (observed 1.4 and
+  // 1.6; SPEED_ACCURACY.md section 5).
+  for (double order : ObservedOrders("mri -ts_mri_substeps 4", 2e-5)) {
+    EXPECT_GT(order, 1.1);
+    EXPECT_LT(order, 2.5);
   }
 }
 

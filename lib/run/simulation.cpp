@@ -4,6 +4,7 @@
 #include "grid/log_stage.hpp"
 #include "io/checkpoint.hpp"
 #include "rod/diagnostics.hpp"
+#include "run/multirate.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -395,7 +396,9 @@ PetscErrorCode Simulation::SetupTimeStepper() {
   PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(KSPGetPC(ksp, &pc));
   PetscCall(PCSetType(pc, PCLU));
+  PetscCall(MultirateRegister());
   PetscCall(TSSetFromOptions(ts_));
+  PetscCall(MultirateCheck(ts_));
   PetscReal dt;
   PetscCall(TSGetTimeStep(ts_, &dt));
   PetscCheck(dt > 0 && std::isfinite(dt), comm, PETSC_ERR_ARG_OUTOFRANGE,

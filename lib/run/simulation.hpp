@@ -14,7 +14,8 @@
 // rosw: linearly implicit, one fluid solve per stage; -ts_type arkimex) step far beyond the
 // explicit limit, and fully implicit types (beuler, bdf, theta) solve for all of G by Newton
 // with the Jacobian of L (add -snes_mf_operator for Jacobian-free Newton-Krylov with L as the
-// preconditioner). With no fluid, L is all of G.
+// preconditioner), and -ts_type mri (multirate.hpp) solves the fluid twice per step and
+// integrates L in substeps under G - L frozen. With no fluid, L is all of G.
 // After each step the quaternions are renormalized and the motor nodes imposed; a step that
 // produces a non-finite value, or a strain above -max_strain, stops the run with the checkpoint
 // of its last stable state. SIGTERM or SIGINT stops it after the step in progress with the
