@@ -153,6 +153,9 @@ stops "rod 0's motor at 400 Hz (-rod0_motor_frequency) turns 0.4 turns in a step
   -rod0_motor_frequency 400 -ts_type rosw -ts_adapt_type basic -ts_dt 1e-4 -ts_rtol 1e3 \
   -ts_atol 1e3 -ts_max_steps 20
 stops "exceeds -max_strain 0.05" -rod_motor_law torque -rod_motor_torque 1 -ts_max_steps 200
+stops "its inner steps (-mri_ts_type) stopped with DIVERGED_NONLINEAR_SOLVE" -ts_type mri \
+  -ts_dt 1e-4 -mri_ts_type beuler -mri_snes_max_it 1 -mri_snes_rtol 1e-14 -mri_snes_atol 1e-30 \
+  -ts_max_steps 20
 
 # Valid input that must run (exit 0) without an error: flags without values, ours and PETSc's;
 # and the coarse-grid warning.

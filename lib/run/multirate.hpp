@@ -32,7 +32,7 @@ PetscErrorCode MultirateRegister();
 // Refuses a TS of type mri with adaptive steps (other types pass). Call after TSSetFromOptions.
 PetscErrorCode MultirateCheck(TS ts);
 
-// The inner TS of a TS of type mri (null before TSSetFromOptions).
+// The inner TS of a TS of type mri; null for other types (and before TSSetFromOptions).
 PetscErrorCode MultirateGetFastTS(TS ts, TS *fast);
 
 } // namespace flagella

@@ -901,9 +901,19 @@ PetscErrorCode Simulation::Run() {
     std::ostringstream msg;
     msg.precision(6);
     msg << "the step from t = " << t_prev_ << " s (step " << step_prev_ << ", dt " << dt_prev_
-        << " s) failed: " << TSConvergedReasons[reason]
-        << "; reduce -ts_dt, or let the step adapt (-ts_adapt_type basic "
-           "-ts_max_snes_failures -1)";
+        << " s) failed: ";
+    TS fast;
+    PetscCall(MultirateGetFastTS(ts_, &fast));
+    if (fast) {
+      TSConvergedReason inner;
+      PetscCall(TSGetConvergedReason(fast, &inner));
+      msg << "its inner steps (-mri_ts_type) stopped with " << TSConvergedReasons[inner]
+          << "; reduce -ts_dt, raise -ts_mri_substeps or lower -ts_mri_jacobian_lag";
+    } else {
+      msg << TSConvergedReasons[reason]
+          << "; reduce -ts_dt, or let the step adapt (-ts_adapt_type basic "
+             "-ts_max_snes_failures -1)";
+    }
     stop_reason_ = msg.str();
   }
   PetscInt step;
