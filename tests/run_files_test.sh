@@ -1,7 +1,7 @@
 #!/bin/bash
 # The files of a run, one case per call:
-#   checkpoint_keep  -checkpoint_keep 2 keeps the two latest checkpoints; a stopped run keeps
-#                    the checkpoint its status.json names
+#   checkpoint_keep  -checkpoint_keep 2 keeps the two latest checkpoints, a restart also the one
+#                    it started from; a stopped run keeps the checkpoint its status.json names
 #   final_output     a -ts_max_time that is not a multiple of -output_interval: the final state
 #                    is written (rods_<step>.vtp in rods.pvd, the last rods.csv row)
 #   summary          the summary on stdout and its fields in status.json
@@ -31,6 +31,12 @@ checkpoint_keep)
     -checkpoint_keep 2 -output_dir "$work/keep" || fail "run"
   kept=$(cd "$work/keep" && echo checkpoint_*.h5)
   [ "$kept" = "checkpoint_10.h5 checkpoint_8.h5" ] || fail "kept $kept"
+  # A restart in the same directory keeps the checkpoint it started from.
+  run "$work/keep2.log" "${single[@]}" -ts_max_steps 16 -checkpoint_interval 4e-6 \
+    -checkpoint_keep 1 -output_dir "$work/keep" -restart "$work/keep/checkpoint_8.h5" ||
+    fail "restart"
+  kept2=$(cd "$work/keep" && echo checkpoint_*.h5)
+  [ "$kept2" = "checkpoint_16.h5 checkpoint_8.h5" ] || fail "kept after the restart $kept2"
   run "$work/stop.log" "${single[@]}" -ts_dt 2e-5 -ts_max_time 1e-2 -output_interval 2e-5 \
     -checkpoint_interval 2e-5 -checkpoint_keep 1 -output_dir "$work/stop"
   [ $? -eq 2 ] || fail "the unstable run did not stop with exit code 2"
@@ -41,7 +47,7 @@ s = json.load(open(os.path.join(d, "status.json")))
 assert s["status"] == "stopped" and os.path.exists(os.path.join(d, s["checkpoint"])), s
 assert len(glob.glob(os.path.join(d, "checkpoint_*.h5"))) == 1, os.listdir(d)
 PY
-  echo "ok: kept $kept; the stopped run's checkpoint is there"
+  echo "ok: kept $kept, after a restart $kept2; the stopped run's checkpoint is there"
   ;;
 final_output)
   run "$work/log" "${single[@]}" -ts_max_time 1.1e-5 -output_interval 4e-6 -output_dir "$work/out" ||

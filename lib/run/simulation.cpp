@@ -140,7 +140,9 @@ PetscErrorCode Simulation::ReadOptions() {
       "-checkpoint_interval", "Simulated time between HDF5 checkpoints (s); 0 for none",
       "Simulation", params_.checkpoint_interval, &params_.checkpoint_interval, nullptr));
   PetscCall(PetscOptionsInt(
-      "-checkpoint_keep", "Keep only the latest N checkpoints in -output_dir; 0 keeps all",
+      "-checkpoint_keep",
+      "Keep only the latest N checkpoints in -output_dir (and the one the run restarted from); "
+      "0 keeps all",
       "Simulation", params_.checkpoint_keep, &params_.checkpoint_keep, nullptr));
   PetscCall(PetscOptionsString("-restart",
                                "Continue the run from this checkpoint file; the restart may "
@@ -763,7 +765,9 @@ void Simulation::PruneCheckpoints(PetscInt written) {
     const size_t digits = name.size() - std::strlen("checkpoint_.h5");
     if (name.size() > 14 && name.rfind("checkpoint_", 0) == 0 &&
         name.compare(name.size() - 3, 3, ".h5") == 0 &&
-        name.find_first_not_of("0123456789", 11) == 11 + digits)
+        name.find_first_not_of("0123456789", 11) == 11 + digits &&
+        (params_.restart.empty() ||
+         !std::filesystem::equivalent(entry.path(), params_.restart, ec)))
       found.emplace(std::stoll(name.substr(11, digits)), entry.path());
   }
   found.erase(written);
