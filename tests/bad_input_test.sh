@@ -17,19 +17,26 @@ printf 'not an HDF5 file\n' > "$work/garbage.h5"
 [ -n "$checkpoint" ] && head -c 6000 "$checkpoint" > "$work/truncated.h5"
 mkdir -p "$work/directory.h5"
 
+# Runs case number $cases + 1 of the scene with the arguments: its output directory in $out,
+# its log in $log, its exit code in $rc.
+run_case() {
+  cases=$((cases + 1))
+  out="$work/out_$cases"
+  log="$work/log_$cases"
+  "$flagella" $base "$@" -output_dir "$out" >"$log" 2>&1
+  rc=$?
+}
+
 check() { # expected-fragment arguments...
   local fragment=$1
   shift
-  cases=$((cases + 1))
-  local out="$work/out_$cases"
-  "$flagella" $base "$@" -output_dir "$out" >"$work/log_$cases" 2>&1
-  local rc=$?
+  run_case "$@"
   if [ $rc -eq 0 ]; then
     echo "FAIL: exit 0 for: $*"
     failures=$((failures + 1))
-  elif ! grep -qF -- "$fragment" "$work/log_$cases"; then
+  elif ! grep -qF -- "$fragment" "$log"; then
     echo "FAIL: no '$fragment' in the message for: $*"
-    grep 'PETSC ERROR' "$work/log_$cases" | sed -n 2,3p
+    grep 'PETSC ERROR' "$log" | sed -n 2,3p
     failures=$((failures + 1))
   elif [ -e "$out" ]; then
     echo "FAIL: output left behind in $out for: $*"
@@ -137,11 +144,8 @@ check "the checkpoint is at t = 4e-06 s, and -ts_max_time 4e-06 s is not later" 
 stops() { # expected-fragment arguments...
   local fragment=$1
   shift
-  cases=$((cases + 1))
-  local out="$work/out_$cases"
-  "$flagella" $base "$@" -output_dir "$out" >"$work/log_$cases" 2>&1
-  local rc=$?
-  if [ $rc -ne 2 ] || ! grep -qF -- "$fragment" "$work/log_$cases" ||
+  run_case "$@"
+  if [ $rc -ne 2 ] || ! grep -qF -- "$fragment" "$log" ||
     ! ls "$out"/checkpoint_*.h5 >/dev/null 2>&1; then
     echo "FAIL: exit $rc, no '$fragment' or no checkpoint for: $*"
     failures=$((failures + 1))
@@ -162,14 +166,11 @@ stops "its inner steps (-mri_ts_type) stopped with DIVERGED_NONLINEAR_SOLVE" -ts
 accepts() { # expected-fragment-or-empty arguments...
   local fragment=$1
   shift
-  cases=$((cases + 1))
-  local out="$work/out_$cases"
-  "$flagella" $base "$@" -output_dir "$out" >"$work/log_$cases" 2>&1
-  local rc=$?
-  if [ $rc -ne 0 ] || grep -q "flagella: error" "$work/log_$cases" ||
-    { [ -n "$fragment" ] && ! grep -qF -- "$fragment" "$work/log_$cases"; }; then
+  run_case "$@"
+  if [ $rc -ne 0 ] || grep -q "flagella: error" "$log" ||
+    { [ -n "$fragment" ] && ! grep -qF -- "$fragment" "$log"; }; then
     echo "FAIL: exit $rc, an error or no '$fragment' for: $*"
-    grep "flagella: error" "$work/log_$cases" | head -2
+    grep "flagella: error" "$log" | head -2
     failures=$((failures + 1))
   else
     echo "ok (runs): $* ${fragment:+-> $fragment}"
