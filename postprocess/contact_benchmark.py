@@ -51,6 +51,10 @@ for dt, substeps in (("4e-5", 8), ("4e-5", 4), ("5e-5", 10), ("1e-4", 20), ("1e-
         ["-ts_type", "mri", "-ts_adapt_type", "none", "-ts_dt", dt, "-ts_mri_substeps",
          str(substeps), "-ts_mri_jacobian_lag", str(substeps), "-allow_unused_options"],
         f"mri {dt} s, {substeps} substeps, Jacobian once per fast solve")
+for scale in ("1.5", "3"):
+    VARIANTS[f"mri_1e-4_10_scale{scale}"] = (
+        VARIANTS["mri_1e-4_10"][0] + ["-ib_local_mobility_scale", scale],
+        f"mri 1e-4 s, 10 substeps, Jacobian once per fast solve, -ib_local_mobility_scale {scale}")
 
 
 def read_csv(path, header):
