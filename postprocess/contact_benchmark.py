@@ -45,8 +45,8 @@ VARIANTS = {
 # The multirate step (-ts_type mri): a fixed step dt with the fluid solved twice, the rods and
 # their contacts in `substeps` inner rosw 2m steps, the Jacobian once per fast solve
 # (-ts_mri_jacobian_lag = substeps; SPEED_ACCURACY.md section 5).
-for dt, substeps in (("4e-5", 8), ("4e-5", 4), ("5e-5", 10), ("1e-4", 20), ("1e-4", 10), ("1e-4", 5),
-                     ("2e-4", 20), ("2e-4", 10)):
+for dt, substeps in (("4e-5", 8), ("4e-5", 4), ("5e-5", 10), ("1e-4", 20), ("1e-4", 10),
+                     ("1e-4", 5), ("2e-4", 20), ("2e-4", 10)):
     VARIANTS[f"mri_{dt}_{substeps}"] = (
         ["-ts_type", "mri", "-ts_adapt_type", "none", "-ts_dt", dt, "-ts_mri_substeps",
          str(substeps), "-ts_mri_jacobian_lag", str(substeps), "-allow_unused_options"],
@@ -88,9 +88,10 @@ def run(name, extra, args, t0, step0):
     # A variant that stops before its first output has no rows.
     steps = int(rods[-1]["step"]) - step0 if rods else 0
     reached = rods[-1]["time"] if rods else t0
+    per_step = 1 / steps if steps else float("nan")
     result = {"variant": name, "status": status, "wall": wall, "steps": steps,
-              "reached": reached, "mean_dt": (reached - t0) / steps if steps else float("nan"),
-              "ms_per_step": 1e3 * wall / steps if steps else float("nan"), "sim_per_hour": (reached - t0) / wall * 3600}
+              "reached": reached, "mean_dt": (reached - t0) * per_step,
+              "ms_per_step": 1e3 * wall * per_step, "sim_per_hour": (reached - t0) / wall * 3600}
     window = lambda row: row["time"] >= t0 + 0.01 - 1e-9
     result["separation"] = [p["distal_separation"] for p in pairs if window(p)]
     result["linking"] = [p["linking_number"] for p in pairs if window(p)]

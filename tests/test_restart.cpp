@@ -105,15 +105,15 @@ TEST_P(Restart, ContinuesExactly) {
 // The third: the split scheme with the rods in contact from the start (motors 0.078 um apart,
 // D = 0.08 um), so that the near field and the pairs about to close are in its Jacobian; the
 // fourth: the multirate step in the same contact, its Jacobian lagged over substeps.
+#define IN_CONTACT                                                                                 \
+  " -rod1_motor_position 1.578,2,1 -ib_repulsion_distance 0.08 -allow_initial_contact"
 INSTANTIATE_TEST_SUITE_P(Models, Restart,
                          ::testing::Values("-fluid_model stokes", "-fluid_model navier_stokes",
                                            "-fluid_model stokes -ts_type rosw -ts_rosw_type 2m "
-                                           "-ts_adapt_type none -rod1_motor_position 1.578,2,1 "
-                                           "-ib_repulsion_distance 0.08 -allow_initial_contact",
-                                           "-fluid_model stokes -ts_type mri "
-                                           "-ts_mri_substeps 4 -ts_mri_jacobian_lag 2 "
-                                           "-rod1_motor_position 1.578,2,1 "
-                                           "-ib_repulsion_distance 0.08 -allow_initial_contact"));
+                                           "-ts_adapt_type none" IN_CONTACT,
+                                           "-fluid_model stokes -ts_type mri -ts_mri_substeps 4 "
+                                           "-ts_mri_jacobian_lag 2" IN_CONTACT));
+#undef IN_CONTACT
 
 TEST(RestartErrors, MismatchedRodsOrGridAreRejected) {
   const std::string dir = SharedTempDir("flagella_restart_bad_");
