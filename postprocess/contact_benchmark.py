@@ -45,8 +45,8 @@ VARIANTS = {
 # The multirate step (-ts_type mri): a fixed step dt with the fluid solved twice, the rods and
 # their contacts in `substeps` inner rosw 2m steps, the Jacobian once per fast solve
 # (-ts_mri_jacobian_lag = substeps; SPEED_ACCURACY.md section 5).
-for dt, substeps in (("4e-5", 8), ("4e-5", 4), ("5e-5", 10), ("1e-4", 20), ("1e-4", 10),
-                     ("1e-4", 5), ("2e-4", 20), ("2e-4", 10)):
+for dt, substeps in (("5e-6", 1), ("1e-5", 2), ("4e-5", 8), ("4e-5", 4), ("5e-5", 10),
+                     ("1e-4", 20), ("1e-4", 10), ("1e-4", 5), ("2e-4", 20), ("2e-4", 10)):
     VARIANTS[f"mri_{dt}_{substeps}"] = (
         ["-ts_type", "mri", "-ts_adapt_type", "none", "-ts_dt", dt, "-ts_mri_substeps",
          str(substeps), "-ts_mri_jacobian_lag", str(substeps), "-allow_unused_options"],

@@ -93,7 +93,8 @@ void IBCoupling::ComputeLoads(double t, std::vector<RodNodes> &nodes,
 }
 
 void IBCoupling::LawLoads(double t, const std::vector<RodNodes> &nodes,
-                          std::vector<RodLoads> &loads, std::vector<RodLoads> &between) {
+                          std::vector<RodLoads> &loads, std::vector<RodLoads> &between,
+                          bool with_between) {
   for (auto *l : {&loads, &between}) {
     l->resize(nodes.size());
     for (size_t r = 0; r < nodes.size(); ++r) {
@@ -101,7 +102,9 @@ void IBCoupling::LawLoads(double t, const std::vector<RodNodes> &nodes,
       (*l)[r].SetZero();
     }
   }
-  for (auto &law : laws_) law->AddLoads(*rods_, t, nodes, law->BetweenRods() ? between : loads);
+  for (auto &law : laws_)
+    if (with_between || !law->BetweenRods())
+      law->AddLoads(*rods_, t, nodes, law->BetweenRods() ? between : loads);
 }
 
 void IBCoupling::CrossRodJacobian(double t, PetscReal dt, const std::vector<RodNodes> &nodes,

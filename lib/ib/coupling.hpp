@@ -64,9 +64,10 @@ public:
   // prescribed triad, or the state's angle about the axis).
   void ComputeLoads(double t, std::vector<RodNodes> &nodes, std::vector<RodLoads> &loads);
   // The same for the nodes as they are (the motor nodes too), the loads of the laws that act
-  // BetweenRods in `between` and the others in `loads`.
+  // BetweenRods in `between` and the others in `loads`; with with_between = false the laws
+  // that act BetweenRods are skipped (between is zero).
   void LawLoads(double t, const std::vector<RodNodes> &nodes, std::vector<RodLoads> &loads,
-                std::vector<RodLoads> &between);
+                std::vector<RodLoads> &between, bool with_between = true);
   // The blocks of every law's AddCrossRodJacobian (blocks is overwritten), with the node
   // velocities V (over all rods in order, or null) and the step dt.
   void CrossRodJacobian(double t, PetscReal dt, const std::vector<RodNodes> &nodes,

@@ -155,8 +155,8 @@ PetscErrorCode LocalDragCreateJacobian(MPI_Comm comm, LocalDragProblem &problem)
   ISColoring iscoloring;
   PetscFunctionBeginUser;
   PetscCall(CreateJacobianPattern(comm, *problem.rods, &problem.J));
-  // Unknown d of node k of rod r gets colour (3 r + k mod 3) 7 + d: columns of one colour
-  // share no row of the pattern.
+  // Unknown d of node k of any rod gets colour (k mod 3) 7 + d: columns of one colour share no
+  // row of the pattern within a rod, and the function does not couple rods.
   const RodSet &rods = *problem.rods;
   ISColoringValue *colors;
   PetscCall(PetscMalloc1(kRodNodeDof * rods.NumNodes(), &colors));
@@ -164,10 +164,9 @@ PetscErrorCode LocalDragCreateJacobian(MPI_Comm comm, LocalDragProblem &problem)
     for (PetscInt k = 0; k < rods.rods[r].M; ++k)
       for (PetscInt d = 0; d < kRodNodeDof; ++d)
         colors[kRodNodeDof * (rods.offset[r] + k) + d] =
-            (ISColoringValue)((3 * r + k % 3) * kRodNodeDof + d);
-  PetscCall(ISColoringCreate(comm, (PetscInt)(3 * rods.rods.size() * kRodNodeDof),
-                             kRodNodeDof * rods.NumNodes(), colors, PETSC_OWN_POINTER,
-                             &iscoloring));
+            (ISColoringValue)((k % 3) * kRodNodeDof + d);
+  PetscCall(ISColoringCreate(comm, 3 * kRodNodeDof, kRodNodeDof * rods.NumNodes(), colors,
+                             PETSC_OWN_POINTER, &iscoloring));
   PetscCall(MatFDColoringCreate(problem.J, iscoloring, &problem.fdc));
   PetscCall(MatFDColoringSetFunction(problem.fdc,
                                      reinterpret_cast<PetscErrorCode (*)(void)>(

@@ -124,7 +124,7 @@ PetscErrorCode ImplicitSplit::LocalRate(PetscReal t, Vec Y, Vec L, bool between)
     PetscCall(LocalDragRHS(*rods_, drag_, t, Y, L));
   } else {
     PetscCall(RodStateGetNodes(*rods_, Y, local_nodes_));
-    coupling_->LawLoads(t, local_nodes_, local_loads_, between_loads_);
+    coupling_->LawLoads(t, local_nodes_, local_loads_, between_loads_, between);
     PetscCall(LocalDragRates(*rods_, drag_, t, local_nodes_, local_loads_, L,
                              between ? &between_loads_ : nullptr));
   }

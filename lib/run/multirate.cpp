@@ -114,8 +114,8 @@ PetscErrorCode TSSetUp_MRI(TS ts) {
   PetscFunctionReturn(0);
 }
 
-// The inner TS: rosw 2m at fixed substeps, LU, unless its options (-mri_ts_type, ...) say
-// otherwise.
+// The inner TS: rosw 2m at fixed substeps, LU ordered by minimum degree (as the outer TS),
+// unless its options (-mri_ts_type, ...) say otherwise.
 PetscErrorCode CreateFast(TS ts, Multirate *m) {
   const char *prefix;
   SNES snes;
@@ -138,6 +138,7 @@ PetscErrorCode CreateFast(TS ts, Multirate *m) {
   PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(KSPGetPC(ksp, &pc));
   PetscCall(PCSetType(pc, PCLU));
+  PetscCall(PCFactorSetMatOrderingType(pc, MATORDERINGAMD));
   PetscCall(TSSetErrorIfStepFails(m->fast, PETSC_FALSE));
   PetscFunctionReturn(0);
 }

@@ -390,7 +390,8 @@ PetscErrorCode Simulation::SetupTimeStepper() {
   // The linear systems of the implicit types are small and sparse (7 unknowns a node): LU of
   // the IJacobian as the preconditioner by default, so GMRES converges in one iteration when the
   // operator is that matrix (-pc_type chooses another; with -snes_mf_operator the operator is
-  // the whole G).
+  // the whole G). Ordered by approximate minimum degree: with rods in contact the factorization
+  // is 2x faster than with nested dissection (SPEED_ACCURACY.md section 5).
   SNES snes;
   KSP ksp;
   PC pc;
@@ -398,6 +399,7 @@ PetscErrorCode Simulation::SetupTimeStepper() {
   PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(KSPGetPC(ksp, &pc));
   PetscCall(PCSetType(pc, PCLU));
+  PetscCall(PCFactorSetMatOrderingType(pc, MATORDERINGAMD));
   PetscCall(MultirateRegister());
   PetscCall(TSSetFromOptions(ts_));
   PetscCall(MultirateCheck(ts_));
