@@ -36,10 +36,9 @@ VARIANTS = {
     "before_fixed_1e-5": (["-ib_contact_mobility", "slip", "-ib_repulsion_jacobian_steps", "0",
                            "-ts_adapt_type", "none", "-ts_dt", "1e-5"], "before: fixed 1e-5 s"),
     "fixed_5e-6": (["-ts_adapt_type", "none", "-ts_dt", "5e-6"], "fixed 5e-6 s"),
-    "adapt_1e-4": ([], "adaptive 1e-4"),
+    "adapt_1e-4": ([], "adaptive 1e-4, the basic controller"),
     "fixed_2e-5": (["-ts_adapt_type", "none", "-ts_dt", "2e-5"], "fixed 2e-5 s"),
-    "recommended": (["-options_file", "options/pair_stepping.opts"],
-                    "options/pair_stepping.opts: fixed 3e-5 s"),
+    "recommended": (["-options_file", "options/pair_stepping.opts"], "options/pair_stepping.opts"),
     "fixed_4e-5": (["-ts_adapt_type", "none", "-ts_dt", "4e-5"], "fixed 4e-5 s"),
 }
 # The multirate step (-ts_type mri): a fixed step dt with the fluid solved twice, the rods and

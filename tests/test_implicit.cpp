@@ -135,20 +135,23 @@ TEST(SplitJacobian, FixedMultigridCyclesPerSolveStayCloseToTheFftPath) {
 }
 
 TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
-  // Two straight rods 0.03 um apart (repulsion range 0.04 um): every node is in contact. The
-  // Jacobian of F = Ydot - L(Y) applied to a perturbation of rod 1 only must match centred
-  // differences of F also in the rows of rod 0, which see rod 1 through the analytic blocks
-  // between rods alone.
+  // Two straight rods 0.036 um apart, rod 1 shifted along them by 0.3 um (ds = 0.316 um) so
+  // that its node k lies beside rod 0's node k + 1, 0.039 um away (repulsion range 0.04 um):
+  // the nodes are in contact in pairs of different colours of the coloring. The Jacobian of
+  // F = Ydot - L(Y) applied to a perturbation of rod 1 only must match centred differences of
+  // F also in the rows of rod 0, which see rod 1 through the analytic blocks between rods
+  // alone; applied to a perturbation of both rods it must match too (the rods share the
+  // coloring's colours, which is exact only while what it differentiates does not couple them:
+  // with the repulsion in it, the error is 8e6 against 0.3).
   char tmpl[] = "/tmp/flagella_implicit_XXXXXX";
   const std::string dir = mkdtemp(tmpl);
   PETSC_OK(PetscOptionsClear(nullptr));
   PETSC_OK(PetscOptionsInsertString(
-      nullptr,
-      (kScene +
-       " -rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.03,5,2 -allow_initial_contact "
-       "-ts_type rosw -ts_dt 1e-5 -ts_max_time 1e-5 -output_dir " +
-       dir)
-          .c_str()));
+      nullptr, (kScene +
+                " -rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.03,5.02,2.3 "
+                "-allow_initial_contact -ts_type rosw -ts_dt 1e-5 -ts_max_time 1e-5 -output_dir " +
+                dir)
+                   .c_str()));
   Simulation sim;
   ASSERT_EQ(sim.Setup(PETSC_COMM_SELF), 0);
   TS ts = sim.Stepper();
@@ -164,43 +167,50 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   PETSC_OK(VecDuplicate(Y, &Fm));
   PETSC_OK(VecDuplicate(Y, &JV));
   PETSC_OK(VecZeroEntries(Ydot));
-  // A smooth perturbation of rod 1's positions (node k moves by (sin, cos, 0) of 0.3 k).
-  PetscScalar *v;
-  PETSC_OK(VecZeroEntries(V));
-  PETSC_OK(VecGetArray(V, &v));
-  for (PetscInt i = rod1; i < n; i += kRodNodeDof) {
-    const double k = (i - rod1) / kRodNodeDof;
-    v[i] = std::sin(0.3 * k), v[i + 1] = std::cos(0.3 * k);
-  }
-  PETSC_OK(VecRestoreArray(V, &v));
   const double eps = 1e-7, shift = 1e5, t = 0;
-  PETSC_OK(VecWAXPY(Yp, eps, V, Y));
-  PETSC_OK(VecWAXPY(Ym, -eps, V, Y));
-  ASSERT_EQ(TSComputeIFunction(ts, t, Yp, Ydot, Fp, PETSC_TRUE), 0);
-  ASSERT_EQ(TSComputeIFunction(ts, t, Ym, Ydot, Fm, PETSC_TRUE), 0);
-  PETSC_OK(VecAXPY(Fp, -1, Fm));
-  PETSC_OK(VecScale(Fp, 1 / (2 * eps))); // dF/dY V
   Mat A, B;
   ASSERT_EQ(TSGetIJacobian(ts, &A, &B, nullptr, nullptr), 0);
   ASSERT_EQ(TSComputeIJacobian(ts, t, Y, Ydot, shift, A, B, PETSC_TRUE), 0);
-  PETSC_OK(MatMult(B, V, JV));
-  PETSC_OK(VecAXPY(JV, -shift, V)); // (shift I - dL/dY) V - shift V = dF/dY V
-  const PetscScalar *fd, *jv;
-  PETSC_OK(VecGetArrayRead(Fp, &fd));
-  PETSC_OK(VecGetArrayRead(JV, &jv));
-  double rod0_fd = 0, rod0_err = 0, all_fd = 0, all_err = 0;
-  for (PetscInt i = 0; i < n; ++i) {
-    const double e = std::abs(fd[i] - jv[i]), m = std::abs(fd[i]);
-    all_fd = std::max(all_fd, m), all_err = std::max(all_err, e);
-    if (i < rod1) rod0_fd = std::max(rod0_fd, m), rod0_err = std::max(rod0_err, e);
+  for (const bool both : {false, true}) {
+    // A smooth perturbation of rod 1's positions (node k moves by (sin, cos, 0) of 0.3 k), and
+    // with both of rod 0's by (cos, 0, sin) of 0.5 k.
+    PetscScalar *v;
+    PETSC_OK(VecZeroEntries(V));
+    PETSC_OK(VecGetArray(V, &v));
+    for (PetscInt i = rod1; i < n; i += kRodNodeDof) {
+      const double k = (i - rod1) / kRodNodeDof;
+      v[i] = std::sin(0.3 * k), v[i + 1] = std::cos(0.3 * k);
+    }
+    for (PetscInt i = 0; both && i < rod1; i += kRodNodeDof) {
+      const double k = i / kRodNodeDof;
+      v[i] = std::cos(0.5 * k), v[i + 2] = std::sin(0.5 * k);
+    }
+    PETSC_OK(VecRestoreArray(V, &v));
+    PETSC_OK(VecWAXPY(Yp, eps, V, Y));
+    PETSC_OK(VecWAXPY(Ym, -eps, V, Y));
+    ASSERT_EQ(TSComputeIFunction(ts, t, Yp, Ydot, Fp, PETSC_TRUE), 0);
+    ASSERT_EQ(TSComputeIFunction(ts, t, Ym, Ydot, Fm, PETSC_TRUE), 0);
+    PETSC_OK(VecAXPY(Fp, -1, Fm));
+    PETSC_OK(VecScale(Fp, 1 / (2 * eps))); // dF/dY V
+    PETSC_OK(MatMult(B, V, JV));
+    PETSC_OK(VecAXPY(JV, -shift, V)); // (shift I - dL/dY) V - shift V = dF/dY V
+    const PetscScalar *fd, *jv;
+    PETSC_OK(VecGetArrayRead(Fp, &fd));
+    PETSC_OK(VecGetArrayRead(JV, &jv));
+    double rod0_fd = 0, rod0_err = 0, all_fd = 0, all_err = 0;
+    for (PetscInt i = 0; i < n; ++i) {
+      const double e = std::abs(fd[i] - jv[i]), m = std::abs(fd[i]);
+      all_fd = std::max(all_fd, m), all_err = std::max(all_err, e);
+      if (i < rod1) rod0_fd = std::max(rod0_fd, m), rod0_err = std::max(rod0_err, e);
+    }
+    PETSC_OK(VecRestoreArrayRead(Fp, &fd));
+    PETSC_OK(VecRestoreArrayRead(JV, &jv));
+    std::printf("%s: rows of rod 0: |dF/dY V| %.3e, error %.3e; all rows: %.3e, error %.3e\n",
+                both ? "both rods" : "rod 1", rod0_fd, rod0_err, all_fd, all_err);
+    EXPECT_GT(rod0_fd, 1e-3 * all_fd); // rod 0 does feel rod 1
+    EXPECT_LT(rod0_err, 1e-5 * rod0_fd);
+    EXPECT_LT(all_err, 1e-5 * all_fd);
   }
-  PETSC_OK(VecRestoreArrayRead(Fp, &fd));
-  PETSC_OK(VecRestoreArrayRead(JV, &jv));
-  std::printf("rows of rod 0: |dF/dY V| %.3e, error %.3e; all rows: %.3e, error %.3e\n", rod0_fd,
-              rod0_err, all_fd, all_err);
-  EXPECT_GT(rod0_fd, 1e-3 * all_fd); // rod 0 does feel rod 1
-  EXPECT_LT(rod0_err, 1e-5 * rod0_fd);
-  EXPECT_LT(all_err, 1e-5 * all_fd);
   for (Vec *w : {&Ydot, &V, &Yp, &Ym, &Fp, &Fm, &JV}) PETSC_OK(VecDestroy(w));
   PETSC_OK(sim.Destroy());
   PETSC_OK(PetscOptionsClear(nullptr));
