@@ -39,6 +39,7 @@ VARIANTS = {
     "adapt_1e-4": ([], "adaptive 1e-4, the basic controller"),
     "fixed_2e-5": (["-ts_adapt_type", "none", "-ts_dt", "2e-5"], "fixed 2e-5 s"),
     "recommended": (["-options_file", "options/pair_stepping.opts"], "options/pair_stepping.opts"),
+    "fixed_3e-5": (["-ts_adapt_type", "none", "-ts_dt", "3e-5"], "fixed 3e-5 s"),
     "fixed_4e-5": (["-ts_adapt_type", "none", "-ts_dt", "4e-5"], "fixed 4e-5 s"),
 }
 # The multirate step (-ts_type mri): a fixed step dt with the fluid solved twice, the rods and

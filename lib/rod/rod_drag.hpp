@@ -62,10 +62,10 @@ struct LocalDragProblem {
 };
 
 // Creates problem.J (block-tridiagonal pattern: 7x7 blocks, node k couples to k-1..k+1, and
-// a load-dependent motor node to node 2 too
-// within a rod) and its finite-difference coloring on `comm`. The rods share the 21 colours,
-// so the function must not couple rods (loads between rods are left out of it: J is the
-// within-rod part of the Jacobian, and the cost of a Jacobian does not grow with the rods).
+// a load-dependent motor node to node 2 too, within a rod) and its finite-difference coloring
+// on `comm`. The rods share its 21 colours, so the function must not couple rods (loads
+// between rods are left out of it): J is the within-rod part of the Jacobian, at 21
+// evaluations of the function whatever the number of rods.
 PetscErrorCode LocalDragCreateJacobian(MPI_Comm comm, LocalDragProblem &problem);
 // B <- dG/dY at (t, Y) by the coloring; B has the pattern of problem.J.
 PetscErrorCode LocalDragComputeJacobian(LocalDragProblem &problem, PetscReal t, Vec Y, Mat B);
