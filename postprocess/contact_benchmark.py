@@ -39,6 +39,10 @@ VARIANTS = {
     "adapt_1e-4": ([], "adaptive 1e-4, the basic controller"),
     "fixed_2e-5": (["-ts_adapt_type", "none", "-ts_dt", "2e-5"], "fixed 2e-5 s"),
     "recommended": (["-options_file", "options/pair_stepping.opts"], "options/pair_stepping.opts"),
+    "dsp_2e-4": (["-options_file", "options/pair_stepping.opts", "-ts_rtol", "2e-4", "-ts_atol",
+                  "2e-4"], "options/pair_stepping.opts with tolerances 2e-4"),
+    "dsp_4e-4": (["-options_file", "options/pair_stepping.opts", "-ts_rtol", "4e-4", "-ts_atol",
+                  "4e-4"], "options/pair_stepping.opts with tolerances 4e-4"),
     "fixed_3e-5": (["-ts_adapt_type", "none", "-ts_dt", "3e-5"], "fixed 3e-5 s"),
     "fixed_4e-5": (["-ts_adapt_type", "none", "-ts_dt", "4e-5"], "fixed 4e-5 s"),
 }
