@@ -162,6 +162,11 @@ add_test(NAME bundling_criterion COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(bundling_criterion PROPERTIES LABELS unit)
 
+# The contact statistics of postprocess/contact_pairs.py on synthetic frames.
+add_test(NAME contact_pairs COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/test_contact_pairs.py
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(contact_pairs PROPERTIES LABELS unit)
+
 # The load-dependent motor laws and the hook (tests/test_motor_laws.py says what each checks).
 add_test(NAME motor_laws COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/test_motor_laws.py
   $<TARGET_FILE:flagella>
