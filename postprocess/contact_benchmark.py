@@ -46,6 +46,13 @@ VARIANTS = {
     "fixed_3e-5": (["-ts_adapt_type", "none", "-ts_dt", "3e-5"], "fixed 3e-5 s"),
     "fixed_4e-5": (["-ts_adapt_type", "none", "-ts_dt", "4e-5"], "fixed 4e-5 s"),
 }
+# Other Rosenbrock-W types with the same adaptive steps (-ts_rosw_type).
+for rosw in ("ra34pw2", "rodas3", "ra3pw"):
+    VARIANTS[rosw] = (VARIANTS["recommended"][0] + ["-ts_rosw_type", rosw],
+                      f"options/pair_stepping.opts, -ts_rosw_type {rosw}")
+for tol in ("2.5e-5", "5e-5", "2e-4"):
+    VARIANTS[f"ra34pw2_{tol}"] = (VARIANTS["ra34pw2"][0] + ["-ts_rtol", tol, "-ts_atol", tol],
+                                  f"options/pair_stepping.opts, -ts_rosw_type ra34pw2, tolerances {tol}")
 # The multirate step (-ts_type mri): a fixed step dt with the fluid solved twice, the rods and
 # their contacts in `substeps` inner rosw 2m steps, the Jacobian once per fast solve
 # (-ts_mri_jacobian_lag = substeps; SPEED_ACCURACY.md section 5).

@@ -8,7 +8,12 @@ nodes included):
   of d/D;
 - the pairs that enter or leave contact between two frames, per frame;
 - the contact intervals that begin and end within the frames: their number and median length;
-- |d'| of the pairs within 2 % of D, median and 90th percentile (um/s).
+- |d'| of the pairs within 2 % of D, median and 90th percentile (um/s);
+- how smooth the rods' motion is from frame to frame: the mean over nodes and frames of the
+  second divided differences in time |X''| (um/s^2) and |D''| (the triad D1, D2, D3; 1/s^2),
+  and the median over coordinates of the lag-1 correlation of X'' (near 1 for a smooth motion,
+  near -1 for an oscillation from one frame to the next). With every step written
+  (-output_interval below the step) this shows an oscillation of the time stepping itself.
 
     /usr/bin/python3 postprocess/contact_pairs.py OUTPUT_DIR
 
@@ -35,7 +40,7 @@ def main():
     with open(os.path.join(args.directory, "options.txt")) as f:
         D = next((float(line.split()[1]) for line in f
                   if line.split()[:1] == ["-ib_repulsion_distance"]), 0.04)
-    times, X = [], []
+    times, X, triads = [], [], []
     for t, path in flagella_run.read_pvd(index):
         reader = vtk.vtkXMLPolyDataReader()
         reader.SetFileName(path)
@@ -45,6 +50,8 @@ def main():
         x = vtk_to_numpy(poly.GetPoints().GetData())
         times.append(t)
         X.append((x[rod == 0], x[rod == 1]))
+        triads.append(np.stack([vtk_to_numpy(poly.GetPointData().GetArray(name))
+                                for name in ("D1", "D2", "D3")], axis=-1))
     if len(times) < 2:
         sys.exit("contact_pairs: fewer than two frames")
     d = np.array([np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1) for a, b in X])
@@ -75,6 +82,19 @@ def main():
     if edge.any():
         print(f"|d'| of the pairs within 2 % of D: median {np.median(rate[edge]):.3g} um/s, "
               f"90th percentile {np.percentile(rate[edge], 90):.3g} um/s")
+    if len(times) < 4:
+        return
+    x = np.array([np.concatenate(pair) for pair in X])
+    second = lambda y: 2 * ((y[2:] - y[1:-1]) / dt[1:, None, None]
+                            - (y[1:-1] - y[:-2]) / dt[:-1, None, None]) / (dt[1:] + dt[:-1])[:, None, None]
+    ax = second(x)
+    at = second(np.array(triads).reshape(len(times), -1, 9))
+    flat = ax.reshape(len(ax), -1)
+    corr = [np.corrcoef(flat[:-1, j], flat[1:, j])[0, 1] for j in range(flat.shape[1])
+            if flat[:-1, j].std() > 0 and flat[1:, j].std() > 0]
+    print(f"from frame to frame: mean |X''| {np.linalg.norm(ax, axis=2).mean():.3g} um/s^2, "
+          f"|D''| {np.linalg.norm(at, axis=2).mean():.3g} 1/s^2, lag-1 correlation of X'' "
+          + (f"{np.median(corr):.2f}" if corr else "-"))
 
 
 if __name__ == "__main__":
