@@ -53,6 +53,10 @@ for rosw in ("ra34pw2", "rodas3", "ra3pw"):
 for tol in ("2.5e-5", "5e-5", "2e-4"):
     VARIANTS[f"ra34pw2_{tol}"] = (VARIANTS["ra34pw2"][0] + ["-ts_rtol", tol, "-ts_atol", tol],
                                   f"options/pair_stepping.opts, -ts_rosw_type ra34pw2, tolerances {tol}")
+# Linearly implicit Euler (one fluid solve a step, first order), fixed steps.
+for dt in ("1e-5", "2e-5", "4e-5"):
+    VARIANTS[f"theta1_{dt}"] = (["-ts_rosw_type", "theta1", "-ts_adapt_type", "none", "-ts_dt", dt],
+                                f"-ts_rosw_type theta1, fixed {dt} s")
 # The multirate step (-ts_type mri): a fixed step dt with the fluid solved twice, the rods and
 # their contacts in `substeps` inner rosw 2m steps, the Jacobian once per fast solve
 # (-ts_mri_jacobian_lag = substeps; SPEED_ACCURACY.md section 5).
