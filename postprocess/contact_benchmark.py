@@ -53,6 +53,10 @@ for rosw in ("ra34pw2", "rodas3", "ra3pw"):
 for tol in ("2.5e-5", "5e-5", "2e-4"):
     VARIANTS[f"ra34pw2_{tol}"] = (VARIANTS["ra34pw2"][0] + ["-ts_rtol", tol, "-ts_atol", tol],
                                   f"options/pair_stepping.opts, -ts_rosw_type ra34pw2, tolerances {tol}")
+# Absolute tolerances only: positions to atol um wherever the rods are in the box.
+for atol in ("1e-4", "2e-4", "4e-4"):
+    VARIANTS[f"ra34pw2_atol_{atol}"] = (VARIANTS["ra34pw2"][0] + ["-ts_rtol", "0", "-ts_atol", atol],
+                                        f"options/pair_stepping.opts, -ts_rosw_type ra34pw2, -ts_rtol 0 -ts_atol {atol}")
 # Linearly implicit Euler (one fluid solve a step, first order), fixed steps.
 for dt in ("1e-5", "2e-5", "4e-5"):
     VARIANTS[f"theta1_{dt}"] = (["-ts_rosw_type", "theta1", "-ts_adapt_type", "none", "-ts_dt", dt],
