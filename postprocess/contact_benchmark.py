@@ -2,7 +2,7 @@
 """Time steps of rods in contact: each stepping variant from an archived bundle, against a reference.
 
 Every variant (rosw 2m with the contacts implicit, options/pair_stepping.opts, unless it says
-"before" or "mri") continues an archived bundle (--run: the 64^3 LL CCW-CCW one at t = 0.5 s by
+"before", "mri" or another -ts_rosw_type) continues an archived bundle (--run: the 64^3 LL CCW-CCW one at t = 0.5 s by
 default, or the 96^3 one at t = 0.3 s) for --window seconds
 with its own time stepping, one run at a time, and is compared with the reference run over the
 same window. For each variant it prints a Markdown row: mean dt, ms per step, simulated seconds
@@ -51,12 +51,14 @@ for rosw in ("ra34pw2", "rodas3", "ra3pw"):
     VARIANTS[rosw] = (VARIANTS["recommended"][0] + ["-ts_rosw_type", rosw],
                       f"options/pair_stepping.opts, -ts_rosw_type {rosw}")
 for tol in ("2.5e-5", "5e-5", "2e-4"):
-    VARIANTS[f"ra34pw2_{tol}"] = (VARIANTS["ra34pw2"][0] + ["-ts_rtol", tol, "-ts_atol", tol],
-                                  f"options/pair_stepping.opts, -ts_rosw_type ra34pw2, tolerances {tol}")
+    VARIANTS[f"ra34pw2_{tol}"] = (
+        VARIANTS["ra34pw2"][0] + ["-ts_rtol", tol, "-ts_atol", tol],
+        f"options/pair_stepping.opts, -ts_rosw_type ra34pw2, tolerances {tol}")
 # Absolute tolerances only: positions to atol um wherever the rods are in the box.
-for atol in ("1e-4", "2e-4", "4e-4"):
-    VARIANTS[f"ra34pw2_atol_{atol}"] = (VARIANTS["ra34pw2"][0] + ["-ts_rtol", "0", "-ts_atol", atol],
-                                        f"options/pair_stepping.opts, -ts_rosw_type ra34pw2, -ts_rtol 0 -ts_atol {atol}")
+for atol in ("2e-4", "4e-4"):
+    VARIANTS[f"ra34pw2_atol_{atol}"] = (
+        VARIANTS["ra34pw2"][0] + ["-ts_rtol", "0", "-ts_atol", atol],
+        f"options/pair_stepping.opts, -ts_rosw_type ra34pw2, -ts_rtol 0 -ts_atol {atol}")
 # Linearly implicit Euler (one fluid solve a step, first order), fixed steps.
 for dt in ("1e-5", "2e-5", "4e-5"):
     VARIANTS[f"theta1_{dt}"] = (["-ts_rosw_type", "theta1", "-ts_adapt_type", "none", "-ts_dt", dt],

@@ -65,7 +65,8 @@ def main():
     print("pairs within 1.1 D per frame, by d/D: " + ", ".join(
         f"[{lo:g}, {hi:g}) {n / len(times):.1f}" for lo, hi, n in zip(edges, edges[1:], counts)))
     flips = np.diff(inside.astype(int), axis=0)
-    print(f"pairs entering or leaving contact per frame: {np.abs(flips).sum(axis=(1, 2)).mean():.2f}")
+    changes = np.abs(flips).sum(axis=(1, 2)).mean()
+    print(f"pairs entering or leaving contact per frame: {changes:.2f}")
     lengths = []
     for k, l in zip(*np.nonzero(np.abs(flips).sum(axis=0))):
         start = None
@@ -84,10 +85,12 @@ def main():
               f"90th percentile {np.percentile(rate[edge], 90):.3g} um/s")
     if len(times) < 4:
         return
-    x = np.array([np.concatenate(pair) for pair in X])
-    second = lambda y: 2 * ((y[2:] - y[1:-1]) / dt[1:, None, None]
-                            - (y[1:-1] - y[:-2]) / dt[:-1, None, None]) / (dt[1:] + dt[:-1])[:, None, None]
-    ax = second(x)
+    h0, h1 = dt[:-1, None, None], dt[1:, None, None]
+
+    def second(y):  # the second divided difference in time, for unequal frame spacings
+        return 2 * ((y[2:] - y[1:-1]) / h1 - (y[1:-1] - y[:-2]) / h0) / (h0 + h1)
+
+    ax = second(np.array([np.concatenate(pair) for pair in X]))
     at = second(np.array(triads).reshape(len(times), -1, 9))
     flat = ax.reshape(len(ax), -1)
     corr = [np.corrcoef(flat[:-1, j], flat[1:, j])[0, 1] for j in range(flat.shape[1])
