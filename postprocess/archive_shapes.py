@@ -15,7 +15,6 @@ import sys
 
 import h5py
 import numpy as np
-import vtk
 from vtk.util.numpy_support import vtk_to_numpy
 
 import flagella_run
@@ -51,10 +50,7 @@ def main():
     data = {name: [] for name in ("X", "D1", "D2", "D3")}
     rod = None
     for _, path in frames:
-        reader = vtk.vtkXMLPolyDataReader()
-        reader.SetFileName(path)
-        reader.Update()
-        poly = reader.GetOutput()
+        poly = flagella_run.read_poly(path)
         data["X"].append(vtk_to_numpy(poly.GetPoints().GetData()))
         for name in ("D1", "D2", "D3"):
             data[name].append(vtk_to_numpy(poly.GetPointData().GetArray(name)))

@@ -2,8 +2,8 @@
 """Time steps of rods in contact: each stepping variant from an archived bundle, against a reference.
 
 Every variant (rosw 2m with the contacts implicit, options/pair_stepping.opts, unless it says
-"before", "mri" or another -ts_rosw_type) continues an archived bundle (--run: the 64^3 LL CCW-CCW one at t = 0.5 s by
-default, or the 96^3 one at t = 0.3 s) for --window seconds
+"before", "mri" or another -ts_rosw_type) continues an archived bundle (--run: the 64^3 LL
+CCW-CCW one at t = 0.5 s by default, or the 96^3 one at t = 0.3 s) for --window seconds
 with its own time stepping, one run at a time, and is compared with the reference run over the
 same window. For each variant it prints a Markdown row: mean dt, ms per step, simulated seconds
 per wall hour, and the relative errors of the window means of the distal separation, the

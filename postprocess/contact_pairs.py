@@ -24,7 +24,6 @@ import os
 import sys
 
 import numpy as np
-import vtk
 from vtk.util.numpy_support import vtk_to_numpy
 
 import flagella_run
@@ -37,15 +36,10 @@ def main():
     index = os.path.join(args.directory, "rods.pvd")
     if not os.path.exists(index):
         sys.exit(f"contact_pairs: no {index}: is {args.directory} the -output_dir of a run?")
-    with open(os.path.join(args.directory, "options.txt")) as f:
-        D = next((float(line.split()[1]) for line in f
-                  if line.split()[:1] == ["-ib_repulsion_distance"]), 0.04)
+    D = float(flagella_run.run_option(args.directory, "-ib_repulsion_distance") or 0.04)
     times, X, triads = [], [], []
     for t, path in flagella_run.read_pvd(index):
-        reader = vtk.vtkXMLPolyDataReader()
-        reader.SetFileName(path)
-        reader.Update()
-        poly = reader.GetOutput()
+        poly = flagella_run.read_poly(path)
         rod = vtk_to_numpy(poly.GetPointData().GetArray("rod"))
         x = vtk_to_numpy(poly.GetPoints().GetData())
         times.append(t)

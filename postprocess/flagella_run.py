@@ -106,15 +106,30 @@ def read_pvd(path):
             for d in ET.parse(path).iter("DataSet")]
 
 
+def read_poly(path):
+    """The vtkPolyData of a .vtp file (rods_<step>.vtp, markers_<step>.vtp)."""
+    import vtk  # here, so that runs that read no .vtp do not load VTK
+    reader = vtk.vtkXMLPolyDataReader()
+    reader.SetFileName(path)
+    reader.Update()
+    return reader.GetOutput()
+
+
+def run_option(directory, name):
+    """The value of option `name` (e.g. "-grid_n") in a run's options.txt, the options the run
+    resolved, as a string; None without that option or that file."""
+    try:
+        with open(os.path.join(directory, "options.txt")) as f:
+            return next((line.split()[1] for line in f if line.split()[:1] == [name]), None)
+    except OSError:
+        return None
+
+
 def title(directory):
     """'CASE, N^3 grid' of a run: the last component of its directory and options.txt's -grid_n
     (the options the run resolved); only CASE without that option."""
     case = os.path.basename(os.path.normpath(os.path.abspath(directory)))
-    try:
-        with open(os.path.join(directory, "options.txt")) as f:
-            grid = next((line.split()[1] for line in f if line.split()[:1] == ["-grid_n"]), None)
-    except OSError:
-        grid = None
+    grid = run_option(directory, "-grid_n")
     if grid is None:
         return case
     return f"{case}, {grid.replace(',', ' x ') if ',' in grid else grid + '^3'} grid"

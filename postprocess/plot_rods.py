@@ -15,7 +15,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import vtk  # noqa: E402
 from vtk.util.numpy_support import vtk_to_numpy  # noqa: E402
 
 import flagella_run  # noqa: E402
@@ -27,10 +26,7 @@ def read_series(directory):
         sys.exit(f"plot_rods: no {index}: is {directory} the -output_dir of a run?")
     frames = []
     for t, path in flagella_run.read_pvd(index):
-        reader = vtk.vtkXMLPolyDataReader()
-        reader.SetFileName(path)
-        reader.Update()
-        poly = reader.GetOutput()
+        poly = flagella_run.read_poly(path)
         X = vtk_to_numpy(poly.GetPoints().GetData())
         rod = vtk_to_numpy(poly.GetPointData().GetArray("rod"))
         frames.append((t, X, rod))

@@ -34,16 +34,9 @@ PIXELS_PER_PANEL_HEIGHT = 1400  # twice what the PNG shows: matplotlib smooths i
 MARGIN = 0.6  # um of space around the rods in every panel
 
 
-def read_poly(path):
-    reader = vtk.vtkXMLPolyDataReader()
-    reader.SetFileName(path)
-    reader.Update()
-    return reader.GetOutput()
-
-
 def read_rods(path):
     """[(rod index, node positions from the motor to the free end)], one per poly line."""
-    poly = read_poly(path)
+    poly = flagella_run.read_poly(path)
     X = vtk_to_numpy(poly.GetPoints().GetData())
     rod = vtk_to_numpy(poly.GetPointData().GetArray("rod"))
     rods = []
@@ -58,7 +51,7 @@ def read_rods(path):
 
 def read_markers(path):
     """Marker positions (n x 3) of a poly data file of points, with or without vertex cells."""
-    points = read_poly(path).GetPoints()
+    points = flagella_run.read_poly(path).GetPoints()
     return np.zeros((0, 3)) if points is None else vtk_to_numpy(points.GetData())
 
 
