@@ -72,6 +72,22 @@ for dt, substeps in (("5e-6", 1), ("1e-5", 2), ("4e-5", 8), ("4e-5", 4), ("5e-5"
         ["-ts_type", "mri", "-ts_adapt_type", "none", "-ts_dt", dt, "-ts_mri_substeps",
          str(substeps), "-ts_mri_jacobian_lag", str(substeps), "-allow_unused_options"],
         f"mri {dt} s, {substeps} substeps, Jacobian once per fast solve")
+# Eq. 28 as a constraint (-ib_contact_treatment constraint): its spring, at stiffness c_r, about
+# the force each pair carried at the last step's end.
+for cr in ("0.5", "1", "2", "5"):
+    VARIANTS[f"constraint_{cr}"] = (
+        VARIANTS["recommended"][0] + ["-ib_contact_treatment", "constraint",
+                                      "-ib_repulsion_stiffness", cr],
+        f"options/pair_stepping.opts, -ib_contact_treatment constraint, c_r = {cr}")
+for cr in ("0.5", "1", "2"):
+    for tol in ("2e-4", "3e-4", "4e-4"):
+        VARIANTS[f"constraint_{cr}_{tol}"] = (
+            VARIANTS[f"constraint_{cr}"][0] + ["-ts_rtol", tol, "-ts_atol", tol],
+            f"options/pair_stepping.opts, -ib_contact_treatment constraint, c_r = {cr}, "
+            f"tolerances {tol}")
+    VARIANTS[f"constraint_{cr}_ra34pw2"] = (
+        VARIANTS[f"constraint_{cr}"][0] + ["-ts_rosw_type", "ra34pw2"],
+        f"options/pair_stepping.opts, -ib_contact_treatment constraint, c_r = {cr}, ra34pw2")
 for scale in ("1.5", "3"):
     VARIANTS[f"mri_1e-4_10_scale{scale}"] = (
         VARIANTS["mri_1e-4_10"][0] + ["-ib_local_mobility_scale", scale],

@@ -258,6 +258,32 @@ TEST(RodsInContact, PressedRodsStepStablyAtFiveTimesTheOldLimitAndDoNotPenetrate
   }
 }
 
+TEST(RodsInContact, TheConstraintHoldsPressedRodsAtDAtTenTimesTheOldLimitWithASofterSpring) {
+  // -ib_contact_treatment constraint: eq. 28 at c_r = 2 g/s^2 (100x softer than the scene's)
+  // about the force each pair carried at the last step's end. At 1e-4 and 2e-4 s (5x and 10x
+  // the step at which the scheme before stops) the nodes come out of the initial overlap and
+  // end within 2 % of D (at 2e-4 s, 1.0105 D at 12 ms: a pair released from its load keeps
+  // its carried force for a few steps, which decays by c (d/D - 1) a step). At c_r = 0.02 the
+  // spring alone leaves them within D; the constraint does not (it holds them beyond D while their
+  // carried forces decay, 0.3341 um at 12 ms).
+  const double D = 0.3125;
+  for (const char *dt : {"1e-4", "2e-4"}) {
+    const std::vector<double> d = PressedContactDistances(
+        std::string("-ib_repulsion_stiffness 2 -ib_contact_treatment constraint -ts_dt ") + dt);
+    ASSERT_EQ(d.size(), 6u) << "stopped at dt " << dt;
+    EXPECT_GT(*std::min_element(d.begin(), d.end()), 0.99 * D) << "dt " << dt;
+    EXPECT_LT(d.back(), 1.02 * D) << "dt " << dt;
+  }
+  const std::string soft = "-ib_repulsion_stiffness 0.02 -ts_dt 1e-4 ";
+  const std::vector<double> constraint =
+      PressedContactDistances(soft + "-ib_contact_treatment constraint");
+  const std::vector<double> spring = PressedContactDistances(soft);
+  ASSERT_EQ(constraint.size(), 6u);
+  ASSERT_EQ(spring.size(), 6u);
+  EXPECT_GT(*std::min_element(constraint.begin(), constraint.end()), 0.99 * D);
+  EXPECT_LT(*std::max_element(spring.begin(), spring.end()), 0.98 * D);
+}
+
 TEST(RodsInContact, TheMultirateStepRunsPressedRodsAtTenTimesTheOldLimitWithoutPenetration) {
   // -ts_type mri: the fluid twice per step of 2e-4 s (ten times the step at which the scheme
   // before stops), the rods and their contact in 10 substeps of 2e-5 s with the Jacobian at

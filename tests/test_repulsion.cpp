@@ -72,24 +72,119 @@ TEST(Repulsion, PushesApartWithinRangeOnly) {
   EXPECT_EQ(f[2].norm(), 0.0);
 }
 
+// Eq. 28 about carried forces (CONTACT_CONSTRAINT): every pair's force max(0, lambda +
+// c (1 - d/D)), also beyond D where lambda reaches, against a direct sum over all pairs.
+TEST(Repulsion, CarriedForcesMatchDirectSumAndReachBeyondD) {
+  const int count = 400;
+  const auto [X, rod, ds] = RandomNodes(7, count, 3, 0.3, 0.3);
+  RepulsionParams params;
+  params.treatment = CONTACT_CONSTRAINT;
+  params.stiffness = 2;
+  const double D = params.distance;
+  // Carried forces on every pair of different rods within 2 D, the force of the spring at
+  // 0.6 D to 1.6 D from the pair's own distance: some pairs beyond D push, some within do not.
+  CarriedForces carried;
+  std::mt19937 gen(11);
+  std::uniform_real_distribution<double> uni(0.6, 1.6);
+  for (int k = 0; k < count; ++k)
+    for (int l = k + 1; l < count; ++l) {
+      const double d = (X[k] - X[l]).norm(), c = params.stiffness * 0.5 * (ds[k] + ds[l]);
+      if (rod[k] != rod[l] && d < 2 * D) carried[{k, l}] = c * (d / D - uni(gen) + 1) - c * 0.6;
+    }
+  std::vector<Vector3d> f(count, Vector3d::Zero()), g(count, Vector3d::Zero());
+  const long pairs = AddRepulsion(params, X, rod, ds, f, &carried);
+  long direct_pairs = 0, beyond = 0, released = 0;
+  for (int k = 0; k < count; ++k)
+    for (int l = k + 1; l < count; ++l) {
+      if (rod[k] == rod[l]) continue;
+      const Vector3d r = X[k] - X[l];
+      const double d = r.norm(), c = params.stiffness * 0.5 * (ds[k] + ds[l]);
+      const auto it = carried.find({k, l});
+      const double lambda = it == carried.end() ? 0 : it->second, force = lambda + c * (1 - d / D);
+      if (d < D && force <= 0) ++released;
+      if (force <= 0) continue;
+      g[k] += force * r / d;
+      g[l] -= force * r / d;
+      ++direct_pairs;
+      beyond += d >= D;
+    }
+  EXPECT_GT(beyond, 20);
+  EXPECT_GT(released, 20);
+  EXPECT_EQ(pairs, direct_pairs);
+  Vector3d total = Vector3d::Zero();
+  for (int k = 0; k < count; ++k) {
+    EXPECT_LT((f[k] - g[k]).norm(), 1e-12);
+    total += f[k];
+  }
+  EXPECT_LT(total.norm(), 1e-12);
+  // The step's end: the pushing pairs, with their forces, become the carried forces.
+  CarriedForces next = carried;
+  UpdateCarriedForces(params, X, rod, ds, next);
+  EXPECT_EQ((long)next.size(), direct_pairs);
+  for (const auto &[pair, lambda] : next) {
+    const auto [k, l] = pair;
+    ASSERT_LT(k, l);
+    const double c = params.stiffness * 0.5 * (ds[k] + ds[l]);
+    const auto it = carried.find(pair);
+    EXPECT_NEAR(lambda, (it == carried.end() ? 0 : it->second) + c * (1 - (X[k] - X[l]).norm() / D),
+                1e-15);
+    EXPECT_GT(lambda, 0);
+  }
+}
+
+// Two nodes of different rods pressed together by a constant force F, moving by a drag
+// (X' = mu f, explicit steps): the spring alone settles at D (1 - F / c), within D, and a
+// spring softer than F lets the nodes pass through each other; with the carried force the pair
+// settles at D, carrying F, at either stiffness.
+TEST(Repulsion, ACarriedForceHoldsAPressedPairAtD) {
+  const std::vector<int> rod = {0, 1};
+  const std::vector<double> ds = {0.05, 0.05};
+  const double F = 0.02, mu = 1;
+  const auto settle = [&](ContactTreatment treatment, double stiffness) {
+    RepulsionParams params;
+    params.treatment = treatment;
+    params.stiffness = stiffness;
+    const double c = stiffness * 0.05, dt = 0.2 * params.distance / c; // stable for the spring
+    std::vector<Vector3d> X = {Vector3d(0, 0, 0), Vector3d(0.9 * params.distance, 0, 0)};
+    CarriedForces carried;
+    const CarriedForces *lambda = treatment == CONTACT_CONSTRAINT ? &carried : nullptr;
+    for (int step = 0; step < 2000; ++step) {
+      std::vector<Vector3d> f = {Vector3d(F, 0, 0), Vector3d(-F, 0, 0)};
+      AddRepulsion(params, X, rod, ds, f, lambda);
+      for (int k = 0; k < 2; ++k) X[k] += dt * mu * f[k];
+      if (lambda) UpdateCarriedForces(params, X, rod, ds, carried);
+    }
+    if (lambda) {
+      EXPECT_EQ(carried.size(), 1u);
+      EXPECT_NEAR(carried.begin()->second, F, 1e-10);
+    }
+    return (X[1] - X[0]).x() / params.distance;
+  };
+  EXPECT_NEAR(settle(CONTACT_SPRING, 20), 1 - F / (20 * 0.05), 1e-10);
+  EXPECT_LT(settle(CONTACT_SPRING, 0.2), 0); // too soft: F pushes node 1 through node 0
+  EXPECT_NEAR(settle(CONTACT_CONSTRAINT, 0.2), 1, 1e-10);
+  EXPECT_NEAR(settle(CONTACT_CONSTRAINT, 20), 1, 1e-10);
+}
+
 } // namespace
 
 namespace {
 
-TEST(Repulsion, JacobianMatchesCentredDifferences) {
-  // Random points of three rods in a small cube (many pairs within range): every listed
-  // block d f_k/d X_l against centred differences of AddRepulsion, and the unlisted self
-  // blocks d f_k/d X_k = -sum_l d f_k/d X_l (each pair force depends on X_k - X_l only).
-  const int count = 60;
-  const auto [X, rod, ds] = RandomNodes(5, count, 3, 0.1, 0.1);
-  RepulsionParams params;
-  params.jacobian_reach = 1; // the exact Jacobian: pairs in contact only
+// Every listed block d f_k/d X_l against centred differences of AddRepulsion, and the unlisted
+// self blocks d f_k/d X_k = -sum_l d f_k/d X_l (each pair force depends on X_k - X_l only),
+// with the pairs' carried forces if any. The nodes are at rest, so that the listed pairs are
+// those that push (the exact Jacobian).
+void CheckJacobian(const std::vector<Vector3d> &X, const std::vector<int> &rod,
+                   const std::vector<double> &ds, const RepulsionParams &params,
+                   const CarriedForces *carried) {
+  const int count = (int)X.size();
+  const std::vector<Vector3d> V(count, Vector3d::Zero());
   std::vector<CrossRodBlock> blocks;
-  RepulsionJacobian(params, X, rod, ds, blocks);
+  RepulsionJacobian(params, X, rod, ds, blocks, &V, 1e-5, carried);
   ASSERT_GT(blocks.size(), 20u);
   auto forces = [&](const std::vector<Vector3d> &Y) {
     std::vector<Vector3d> f(count, Vector3d::Zero());
-    AddRepulsion(params, Y, rod, ds, f);
+    AddRepulsion(params, Y, rod, ds, f, carried);
     return f;
   };
   const double eps = 1e-7;
@@ -117,6 +212,32 @@ TEST(Repulsion, JacobianMatchesCentredDifferences) {
     }
     EXPECT_LT((fd - self[k]).norm(), 1e-5 * scale) << "node " << k;
   }
+}
+
+TEST(Repulsion, JacobianMatchesCentredDifferences) {
+  // Random points of three rods in a small cube (many pairs within range), with eq. 28 alone
+  // and about carried forces (pairs within 2 D carrying up to the spring's force at 0.5 D,
+  // so that pairs beyond D push too).
+  const int count = 60;
+  const auto [X, rod, ds] = RandomNodes(5, count, 3, 0.1, 0.1);
+  RepulsionParams params;
+  params.jacobian_reach = 1;
+  CheckJacobian(X, rod, ds, params, nullptr);
+  params.treatment = CONTACT_CONSTRAINT;
+  params.stiffness = 2;
+  CarriedForces carried;
+  std::mt19937 gen(13);
+  std::uniform_real_distribution<double> uni(0, 0.5);
+  long beyond = 0;
+  for (int k = 0; k < count; ++k)
+    for (int l = k + 1; l < count; ++l) {
+      const double d = (X[k] - X[l]).norm(), c = params.stiffness * 0.5 * (ds[k] + ds[l]);
+      if (rod[k] == rod[l] || d >= 2 * params.distance) continue;
+      carried[{k, l}] = c * uni(gen);
+      beyond += d > params.distance && carried[{k, l}] > c * (d / params.distance - 1);
+    }
+  EXPECT_GT(beyond, 5);
+  CheckJacobian(X, rod, ds, params, &carried);
 }
 
 TEST(Repulsion, JacobianListsThePairsThatCloseWithinTheStep) {

@@ -104,16 +104,25 @@ TEST_P(Restart, ContinuesExactly) {
 
 // The third: the split scheme with the rods in contact from the start (motors 0.078 um apart,
 // D = 0.08 um), so that the near field and the pairs about to close are in its Jacobian; the
-// fourth: the multirate step in the same contact, its Jacobian lagged over substeps.
+// fourth: the multirate step in the same contact, its Jacobian lagged over substeps; the fifth:
+// the contact as a constraint, between two straight rods crossing 0.09 um apart and pressed
+// together by their bending (D = 0.1 um), so that the checkpoint holds a pair's carried force.
 #define IN_CONTACT                                                                                 \
   " -rod1_motor_position 1.578,2,1 -ib_repulsion_distance 0.08 -allow_initial_contact"
+#define PRESSED                                                                                    \
+  " -rod_kappa1 0 -rod_tau 0 -rod1_motor_position 2.1,2.09,1 -rod0_motor_axis 0.3,0,1 "            \
+  "-rod1_motor_axis -0.3,0,1 -ib_repulsion_distance 0.1 -ib_repulsion_stiffness 2 "                \
+  "-allow_initial_contact -ib_contact_treatment constraint"
 INSTANTIATE_TEST_SUITE_P(Models, Restart,
                          ::testing::Values("-fluid_model stokes", "-fluid_model navier_stokes",
                                            "-fluid_model stokes -ts_type rosw -ts_rosw_type 2m "
                                            "-ts_adapt_type none" IN_CONTACT,
                                            "-fluid_model stokes -ts_type mri -ts_mri_substeps 4 "
-                                           "-ts_mri_jacobian_lag 2" IN_CONTACT));
+                                           "-ts_mri_jacobian_lag 2" IN_CONTACT,
+                                           "-fluid_model stokes -ts_type rosw -ts_rosw_type 2m "
+                                           "-ts_adapt_type none" PRESSED));
 #undef IN_CONTACT
+#undef PRESSED
 
 TEST(RestartErrors, MismatchedRodsOrGridAreRejected) {
   const std::string dir = SharedTempDir("flagella_restart_bad_");

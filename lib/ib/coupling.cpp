@@ -114,6 +114,10 @@ void IBCoupling::CrossRodJacobian(double t, PetscReal dt, const std::vector<RodN
   for (auto &law : laws_) law->AddCrossRodJacobian(*rods_, t, nodes, V, dt, blocks);
 }
 
+void IBCoupling::AcceptStep(const std::vector<RodNodes> &nodes) {
+  for (auto &law : laws_) law->AcceptStep(*rods_, nodes);
+}
+
 double IBCoupling::ContactRange() const {
   double range = 0;
   for (const auto &law : laws_)

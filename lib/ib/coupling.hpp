@@ -57,6 +57,8 @@ public:
                        FluidModel *fluid);
   PetscErrorCode Destroy();
   void RegisterLoadLaw(std::unique_ptr<LoadLaw> law) { laws_.push_back(std::move(law)); }
+  // Lets every law with a state update it from the nodes at the end of an accepted step.
+  void AcceptStep(const std::vector<RodNodes> &nodes);
   // The largest range of the laws that act BetweenRods (0: none).
   double ContactRange() const;
 

@@ -1,11 +1,26 @@
 // The load laws of the paper: the elastic rod and the repulsion between rods (load_laws.hpp).
 #include "ib/load_laws.hpp"
 
+#include <iterator>
+
 namespace flagella {
 
+namespace {
+
+const char *const ContactTreatments[] = {"spring", "constraint", "ContactTreatment", "CONTACT_",
+                                         nullptr};
+
+} // namespace
+
 PetscErrorCode RepulsionParamsFromOptions(MPI_Comm comm, RepulsionParams &params) {
+  PetscEnum treatment = (PetscEnum)params.treatment;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Repulsion between rods (two or more rods)", "Repulsion");
+  PetscCall(PetscOptionsEnum("-ib_contact_treatment",
+                             "How eq. 28 keeps rods -ib_repulsion_distance apart: spring (its "
+                             "spring alone) or constraint (the spring about the force each pair "
+                             "carried at the last step's end: pressed pairs sit at D)",
+                             "Repulsion", ContactTreatments, treatment, &treatment, nullptr));
   PetscCall(PetscOptionsReal("-ib_repulsion_distance",
                              "Range D of the repulsion between rods (um), eq. 28", "Repulsion",
                              params.distance, &params.distance, nullptr));
@@ -22,6 +37,7 @@ PetscErrorCode RepulsionParamsFromOptions(MPI_Comm comm, RepulsionParams &params
       "The pairs -ib_repulsion_jacobian_steps looks at: those closer than this many D", "Repulsion",
       params.jacobian_reach, &params.jacobian_reach, nullptr));
   PetscOptionsEnd();
+  params.treatment = (ContactTreatment)treatment;
   PetscCheck(params.distance > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-ib_repulsion_distance must be positive, got %g", params.distance);
   PetscCheck(params.stiffness >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
@@ -55,7 +71,7 @@ void RepulsionLoadLaw::AddCrossRodJacobian(const RodSet &rods, double,
                                            const std::vector<Eigen::Vector3d> *V, double dt,
                                            std::vector<CrossRodBlock> &blocks) {
   Gather(rods, nodes);
-  RepulsionJacobian(params_, X_, rod_, ds_, blocks_, V, dt);
+  RepulsionJacobian(params_, X_, rod_, ds_, blocks_, V, dt, CarriedOrNull());
   blocks.insert(blocks.end(), blocks_.begin(), blocks_.end());
 }
 
@@ -63,10 +79,22 @@ void RepulsionLoadLaw::AddLoads(const RodSet &rods, double, const std::vector<Ro
                                 std::vector<RodLoads> &loads) {
   Gather(rods, nodes);
   f_.assign(X_.size(), Eigen::Vector3d::Zero());
-  pairs_ = AddRepulsion(params_, X_, rod_, ds_, f_);
+  pairs_ = AddRepulsion(params_, X_, rod_, ds_, f_, CarriedOrNull());
   size_t j = 0;
   for (size_t r = 0; r < nodes.size(); ++r)
     for (size_t k = 0; k < nodes[r].size(); ++k) loads[r].f[k] += f_[j++];
+}
+
+void RepulsionLoadLaw::AcceptStep(const RodSet &rods, const std::vector<RodNodes> &nodes) {
+  if (params_.treatment != CONTACT_CONSTRAINT) return;
+  Gather(rods, nodes);
+  UpdateCarriedForces(params_, X_, rod_, ds_, carried_);
+  // Two motor nodes (each rod's node 0, held at its motor) cannot move apart: their pair's
+  // force would grow without bound, so it carries none.
+  std::vector<bool> held(X_.size(), false);
+  for (size_t r = 0, k = 0; r < nodes.size(); k += nodes[r++].size()) held[k] = true;
+  for (auto it = carried_.begin(); it != carried_.end();)
+    it = held[it->first.first] && held[it->first.second] ? carried_.erase(it) : std::next(it);
 }
 
 } // namespace flagella

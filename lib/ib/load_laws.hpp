@@ -33,6 +33,8 @@ public:
   virtual void AddCrossRodJacobian(const RodSet &, double, const std::vector<RodNodes> &,
                                    const std::vector<Eigen::Vector3d> *, double,
                                    std::vector<CrossRodBlock> &) {}
+  // A law with a state of its own updates it from the nodes at the end of an accepted step.
+  virtual void AcceptStep(const RodSet &, const std::vector<RodNodes> &) {}
 };
 
 // The Kirchhoff rod's elastic loads (rod_kernels.hpp), with each rod's own material.
@@ -59,11 +61,19 @@ public:
   void AddCrossRodJacobian(const RodSet &rods, double t, const std::vector<RodNodes> &nodes,
                            const std::vector<Eigen::Vector3d> *V, double dt,
                            std::vector<CrossRodBlock> &blocks) override;
+  // Under CONTACT_CONSTRAINT, the pairs' forces at the step's end become their carried forces.
+  void AcceptStep(const RodSet &rods, const std::vector<RodNodes> &nodes) override;
   long LastPairs() const { return pairs_; }
+  const CarriedForces &Carried() const { return carried_; }
+  CarriedForces &Carried() { return carried_; }
 
 private:
   RepulsionParams params_;
   long pairs_ = 0;
+  CarriedForces carried_;
+  const CarriedForces *CarriedOrNull() const {
+    return params_.treatment == CONTACT_CONSTRAINT ? &carried_ : nullptr;
+  }
   std::vector<Eigen::Vector3d> X_, f_;
   std::vector<int> rod_;
   std::vector<double> ds_;

@@ -12,11 +12,18 @@
 
 #include <Eigen/Dense>
 
+#include <map>
+#include <utility>
 #include <vector>
 
 namespace flagella {
 
+// How eq. 28 keeps rods apart: its spring alone, or as a constraint (the spring plus the force
+// each pair carried at the end of the last step, so that pressed pairs sit at D, not within it).
+enum ContactTreatment { CONTACT_SPRING, CONTACT_CONSTRAINT };
+
 struct RepulsionParams {
+  ContactTreatment treatment = CONTACT_SPRING;
   double distance = 0.04; // D (um)
   double stiffness = 200; // c_r (g/s^2)
   // RepulsionJacobian also lists the pairs not in contact that close within jacobian_steps
@@ -25,12 +32,24 @@ struct RepulsionParams {
   double jacobian_steps = 2;
 };
 
+// The force lambda that a pair of nodes k < l (indices over all rods in order) carries over
+// from the last step (CONTACT_CONSTRAINT): the pair's force is then max(0, lambda + c (1 - d/D))
+// along its line of centres, eq. 28's spring about the force the pair had, and a pair that
+// stays pressed moves to d = D.
+using CarriedForces = std::map<std::pair<int, int>, double>;
+
 // Adds the repulsion point forces to f (one entry per node). rod[k] is the rod of node k,
 // ds[k] its Lagrangian spacing. Uses a cell list of cell edge D, so the cost is linear in
 // the number of nodes for well-separated rods. Returns the number of interacting pairs.
 long AddRepulsion(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
                   const std::vector<int> &rod, const std::vector<double> &ds,
-                  std::vector<Eigen::Vector3d> &f);
+                  std::vector<Eigen::Vector3d> &f, const CarriedForces *carried = nullptr);
+
+// After a step: each pair's force at the step's end, max(0, lambda + c (1 - d/D)), becomes its
+// carried force; pairs with none are dropped.
+void UpdateCarriedForces(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
+                         const std::vector<int> &rod, const std::vector<double> &ds,
+                         CarriedForces &carried);
 
 // d f_k / d X_l of one interacting pair, k and l on different rods (a 3x3 block).
 struct CrossRodBlock {
@@ -50,6 +69,7 @@ struct CrossRodBlock {
 void RepulsionJacobian(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
                        const std::vector<int> &rod, const std::vector<double> &ds,
                        std::vector<CrossRodBlock> &blocks,
-                       const std::vector<Eigen::Vector3d> *V = nullptr, double dt = 0);
+                       const std::vector<Eigen::Vector3d> *V = nullptr, double dt = 0,
+                       const CarriedForces *carried = nullptr);
 
 } // namespace flagella

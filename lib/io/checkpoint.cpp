@@ -71,7 +71,7 @@ PetscErrorCode ReadRootArray(PetscViewer viewer, MPI_Comm comm, const char *name
 // that a checkpoint written before them is read with.
 template <class F> PetscErrorCode ForEachAttribute(Checkpoint &c, F &&f) {
   static const PetscReal unknown_length = 0;
-  static const PetscInt unknown_model = -1;
+  static const PetscInt unknown_model = -1, unknown_pairs = 0;
   PetscFunctionBeginUser;
   PetscCall(f("time", PETSC_REAL, &c.time, nullptr));
   PetscCall(f("step", PETSC_INT, &c.step, nullptr));
@@ -88,6 +88,7 @@ template <class F> PetscErrorCode ForEachAttribute(Checkpoint &c, F &&f) {
     PetscCall(f(("domain_length" + std::to_string(d)).c_str(), PETSC_REAL, &c.domain_length[d],
                 &unknown_length));
   PetscCall(f("fluid_model", PETSC_INT, &c.fluid_model, &unknown_model));
+  PetscCall(f("contact_pairs", PETSC_INT, &c.contact_pairs, &unknown_pairs));
   PetscFunctionReturn(0);
 }
 
@@ -108,6 +109,9 @@ PetscErrorCode WriteFile(MPI_Comm comm, const std::string &path, const Checkpoin
   if (!c.motor_angle.empty())
     PetscCall(WriteRootArray(viewer, comm, "motor_angle", c.motor_angle.data(),
                              (PetscInt)c.motor_angle.size()));
+  if (c.contact_pairs)
+    PetscCall(WriteRootArray(viewer, comm, "contact_forces", c.contact_forces.data(),
+                             3 * c.contact_pairs));
   if (c.fluid_velocity) {
     PetscCall(PetscObjectSetName((PetscObject)c.fluid_velocity, "fluid_velocity"));
     PetscCall(VecView(c.fluid_velocity, viewer));
@@ -167,8 +171,8 @@ PetscErrorCode CheckpointWrite(MPI_Comm comm, const std::string &path, const Che
     PetscInt fluid = 0;
     if (c.fluid_velocity) PetscCall(VecGetSize(c.fluid_velocity, &fluid));
     const double need = 8.0 * (c.state.size() + c.tip_phase.size() + c.motor_angle.size() +
-                               c.hook_parameters.size() + c.marker_positions.size() +
-                               c.marker_seed_time.size() + fluid) +
+                               c.contact_forces.size() + c.hook_parameters.size() +
+                               c.marker_positions.size() + c.marker_seed_time.size() + fluid) +
                         65536;
     const size_t slash = path.find_last_of('/');
     struct statvfs fs;
@@ -231,6 +235,10 @@ PetscErrorCode ReadData(MPI_Comm comm, const std::string &path, Checkpoint &c) {
     PetscCall(PetscObjectSetName((PetscObject)c.fluid_velocity, "fluid_velocity"));
     PetscCall(VecLoad(c.fluid_velocity, viewer));
   }
+  c.contact_forces.resize(3 * c.contact_pairs);
+  if (c.contact_pairs)
+    PetscCall(ReadRootArray(viewer, comm, "contact_forces", c.contact_forces.data(),
+                            3 * c.contact_pairs));
   c.marker_positions.resize(3 * c.markers);
   c.marker_seed_time.resize(c.markers);
   if (c.markers) {

@@ -427,8 +427,11 @@ PetscErrorCode Simulation::SetupFluid() {
     PetscCall(fluid_->CheckTimeStepper(ts_));
     PetscCall(coupling_.Setup(grid_, rods_, coupling_params_, fluid_.get()));
     coupling_.RegisterLoadLaw(std::make_unique<ElasticLoadLaw>());
-    if (rods_.rods.size() >= 2)
-      coupling_.RegisterLoadLaw(std::make_unique<RepulsionLoadLaw>(repulsion_params_));
+    if (rods_.rods.size() >= 2) {
+      auto repulsion = std::make_unique<RepulsionLoadLaw>(repulsion_params_);
+      repulsion_law_ = repulsion.get();
+      coupling_.RegisterLoadLaw(std::move(repulsion));
+    }
   }
   // Every type but the explicit ones integrates the local part of G implicitly (see
   // simulation.hpp); with no fluid that part is all of G.
@@ -528,6 +531,10 @@ PetscErrorCode Simulation::PostStep(TS ts) {
   PetscCall(TSGetStepNumber(ts, &step));
   PetscCall(TSGetSolution(ts, &Y));
   PetscCall(RodStateNormalizeAndImposeMotors(sim->rods_, t, Y));
+  if (sim->fluid_) {
+    PetscCall(RodStateGetNodes(sim->rods_, Y, sim->nodes_));
+    sim->coupling_.AcceptStep(sim->nodes_);
+  }
   sim->UpdateMotors(t, Y);
   PetscCall(sim->CheckState(step, t, Y));
   // Forward Euler with the fluid velocity of the step's last right-hand side.
@@ -732,6 +739,12 @@ PetscErrorCode Simulation::WriteCheckpoint(PetscInt step, PetscReal t, PetscReal
   c.tip_phase.assign(phase.begin(), phase.end());
   c.tip_phase.resize(rods_.rods.size() * (rods_.rods.size() - 1) / 2, 0.0);
   c.motor_angle = motor_angle_;
+  if (repulsion_law_)
+    for (const auto &[pair, lambda] : repulsion_law_->Carried()) {
+      c.contact_forces.insert(c.contact_forces.end(),
+                              {(PetscScalar)pair.first, (PetscScalar)pair.second, lambda});
+      ++c.contact_pairs;
+    }
   c.fluid_velocity = fluid_ ? fluid_->StateVelocity() : nullptr;
   const std::vector<Eigen::Vector3d> &X = markers_.Positions();
   c.markers = (PetscInt)X.size();
@@ -852,6 +865,15 @@ PetscErrorCode Simulation::ReadCheckpoint(const std::string &path) {
   std::copy(c.state.begin(), c.state.end(), y);
   PetscCall(VecRestoreArray(Y_, &y));
   output_.TipPhase().assign(c.tip_phase.begin(), c.tip_phase.end());
+  // A checkpoint of the spring (or from before the constraint) carries no forces: the
+  // constraint then starts without them.
+  if (repulsion_law_ && repulsion_params_.treatment == CONTACT_CONSTRAINT) {
+    CarriedForces &carried = repulsion_law_->Carried();
+    carried.clear();
+    for (PetscInt i = 0; i < c.contact_pairs; ++i)
+      carried[{(int)c.contact_forces[3 * i], (int)c.contact_forces[3 * i + 1]}] =
+          c.contact_forces[3 * i + 2];
+  }
   // Checkpoints from before /motor_angle existed hold prescribed motors only.
   if (c.motor_angle.empty())
     UpdateMotors(c.time, Y_);

@@ -114,6 +114,7 @@ private:
   RodSet rods_;
   CouplingParams coupling_params_;
   RepulsionParams repulsion_params_;
+  RepulsionLoadLaw *repulsion_law_ = nullptr; // owned by coupling_; null with one rod
   SplitParams split_params_;
   LocalDrag drag_; // -drag_: the rods' motion with -fluid_model none
   IBCoupling coupling_;
