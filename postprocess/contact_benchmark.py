@@ -88,6 +88,31 @@ for cr in ("0.5", "1", "2"):
     VARIANTS[f"constraint_{cr}_ra34pw2"] = (
         VARIANTS[f"constraint_{cr}"][0] + ["-ts_rosw_type", "ra34pw2"],
         f"options/pair_stepping.opts, -ib_contact_treatment constraint, c_r = {cr}, ra34pw2")
+# The constraint with a larger factor on the local mobility of the implicit part: in a bundle
+# each node also moves with the other rod's loads on its partners, which the factor 2 leaves
+# to the explicit part.
+for cr in ("1", "2"):
+    for tol in ("1e-4", "2e-4"):
+        for scale in ("3", "4"):
+            VARIANTS[f"constraint_{cr}_{tol}_scale{scale}"] = (
+                VARIANTS[f"constraint_{cr}"][0] + ["-ts_rtol", tol, "-ts_atol", tol,
+                                                   "-ib_local_mobility_scale", scale],
+                f"options/pair_stepping.opts, -ib_contact_treatment constraint, c_r = {cr}, "
+                f"tolerances {tol}, -ib_local_mobility_scale {scale}")
+# The near field of the rods' own loads at the other rod's nodes in the implicit part too.
+NEAR_FIELD_ALL = ["-ib_contact_mobility", "near_field_all"]
+VARIANTS["nfall"] = (VARIANTS["recommended"][0] + NEAR_FIELD_ALL,
+                     "options/pair_stepping.opts, -ib_contact_mobility near_field_all")
+for tol in ("2e-4", "4e-4"):
+    VARIANTS[f"nfall_{tol}"] = (VARIANTS["nfall"][0] + ["-ts_rtol", tol, "-ts_atol", tol],
+                                f"options/pair_stepping.opts, near_field_all, tolerances {tol}")
+for name in ("constraint_1", "constraint_1_2e-4", "constraint_2", "constraint_2_2e-4"):
+    VARIANTS[f"{name}_nfall"] = (VARIANTS[name][0] + NEAR_FIELD_ALL,
+                                 VARIANTS[name][1] + ", near_field_all")
+for scale in ("3", "4"):
+    VARIANTS[f"recommended_scale{scale}"] = (
+        VARIANTS["recommended"][0] + ["-ib_local_mobility_scale", scale],
+        f"options/pair_stepping.opts, -ib_local_mobility_scale {scale}")
 for scale in ("1.5", "3"):
     VARIANTS[f"mri_1e-4_10_scale{scale}"] = (
         VARIANTS["mri_1e-4_10"][0] + ["-ib_local_mobility_scale", scale],

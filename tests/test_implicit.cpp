@@ -134,7 +134,8 @@ TEST(SplitJacobian, FixedMultigridCyclesPerSolveStayCloseToTheFftPath) {
   EXPECT_LT(error2, 0.5 * error1);
 }
 
-TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
+// -ib_contact_mobility `mobility`: near_field or near_field_all.
+void CheckSplitJacobianInContact(const std::string &mobility) {
   // Two straight rods 0.036 um apart, rod 1 shifted along them by 0.3 um (ds = 0.316 um) so
   // that its node k lies beside rod 0's node k + 1, 0.039 um away (repulsion range 0.04 um):
   // the nodes are in contact in pairs of different colours of the coloring. The Jacobian of
@@ -149,8 +150,9 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   PETSC_OK(PetscOptionsInsertString(
       nullptr, (kScene +
                 " -rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.03,5.02,2.3 "
-                "-allow_initial_contact -ts_type rosw -ts_dt 1e-5 -ts_max_time 1e-5 -output_dir " +
-                dir)
+                "-allow_initial_contact -ts_type rosw -ts_dt 1e-5 -ts_max_time 1e-5 "
+                "-ib_contact_mobility " +
+                mobility + " -output_dir " + dir)
                    .c_str()));
   Simulation sim;
   ASSERT_EQ(sim.Setup(PETSC_COMM_SELF), 0);
@@ -167,6 +169,14 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   PETSC_OK(VecDuplicate(Y, &Fm));
   PETSC_OK(VecDuplicate(Y, &JV));
   PETSC_OK(VecZeroEntries(Ydot));
+  if (mobility == "near_field_all") {
+    // Sheared triads, so that the rods' own loads, and the near field's dependence on where
+    // they act, are not zero.
+    PetscScalar *y;
+    PETSC_OK(VecGetArray(Y, &y));
+    for (PetscInt i = 0; i < n; i += kRodNodeDof) y[i + 4] += 0.02 * std::sin(0.7 * i);
+    PETSC_OK(VecRestoreArray(Y, &y));
+  }
   const double eps = 1e-7, shift = 1e5, t = 0;
   Mat A, B;
   ASSERT_EQ(TSGetIJacobian(ts, &A, &B, nullptr, nullptr), 0);
@@ -184,6 +194,7 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
     for (PetscInt i = 0; both && i < rod1; i += kRodNodeDof) {
       const double k = i / kRodNodeDof;
       v[i] = std::cos(0.5 * k), v[i + 2] = std::sin(0.5 * k);
+      v[i + 4] = 0.1 * std::sin(0.2 * k); // and its triads
     }
     PETSC_OK(VecRestoreArray(V, &v));
     PETSC_OK(VecWAXPY(Yp, eps, V, Y));
@@ -205,8 +216,8 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
     }
     PETSC_OK(VecRestoreArrayRead(Fp, &fd));
     PETSC_OK(VecRestoreArrayRead(JV, &jv));
-    std::printf("%s: rows of rod 0: |dF/dY V| %.3e, error %.3e; all rows: %.3e, error %.3e\n",
-                both ? "both rods" : "rod 1", rod0_fd, rod0_err, all_fd, all_err);
+    std::printf("%s, %s: rows of rod 0: |dF/dY V| %.3e, error %.3e; all rows: %.3e, error %.3e\n",
+                mobility.c_str(), both ? "both rods" : "rod 1", rod0_fd, rod0_err, all_fd, all_err);
     EXPECT_GT(rod0_fd, 1e-3 * all_fd); // rod 0 does feel rod 1
     EXPECT_LT(rod0_err, 1e-5 * rod0_fd);
     EXPECT_LT(all_err, 1e-5 * all_fd);
@@ -215,6 +226,16 @@ TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
   PETSC_OK(sim.Destroy());
   PETSC_OK(PetscOptionsClear(nullptr));
   std::filesystem::remove_all(dir);
+}
+
+TEST(SplitJacobian, MatchesDifferencesOfTheImplicitPartForRodsInContact) {
+  CheckSplitJacobianInContact("near_field");
+}
+
+// With the near field of the rods' own loads too (-ib_contact_mobility near_field_all): rod 0's
+// rows see rod 1's elastic loads through it, their Jacobian taken from the coloring's rows.
+TEST(SplitJacobian, MatchesDifferencesWithTheNearFieldOfTheRodsOwnLoads) {
+  CheckSplitJacobianInContact("near_field_all");
 }
 
 // Two straight rods crossing at an angle, 0.28 um apart at the crossing in their rest shapes
@@ -261,13 +282,14 @@ TEST(RodsInContact, PressedRodsStepStablyAtFiveTimesTheOldLimitAndDoNotPenetrate
 TEST(RodsInContact, TheConstraintHoldsPressedRodsAtDAtTenTimesTheOldLimitWithASofterSpring) {
   // -ib_contact_treatment constraint: eq. 28 at c_r = 2 g/s^2 (100x softer than the scene's)
   // about the force each pair carried at the last step's end. At 1e-4 and 2e-4 s (5x and 10x
-  // the step at which the scheme before stops) the nodes come out of the initial overlap and
+  // the step at which the scheme before stops; at 2e-4 s also with the near field of the rods'
+  // own loads in the implicit part) the nodes come out of the initial overlap and
   // end within 2 % of D (at 2e-4 s, 1.0105 D at 12 ms: a pair released from its load keeps
   // its carried force for a few steps, which decays by c (d/D - 1) a step). At c_r = 0.02 the
   // spring alone leaves them within D; the constraint does not (it holds them beyond D while their
   // carried forces decay, 0.3341 um at 12 ms).
   const double D = 0.3125;
-  for (const char *dt : {"1e-4", "2e-4"}) {
+  for (const char *dt : {"1e-4", "2e-4", "2e-4 -ib_contact_mobility near_field_all"}) {
     const std::vector<double> d = PressedContactDistances(
         std::string("-ib_repulsion_stiffness 2 -ib_contact_treatment constraint -ts_dt ") + dt);
     ASSERT_EQ(d.size(), 6u) << "stopped at dt " << dt;

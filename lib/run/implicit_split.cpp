@@ -7,8 +7,8 @@ namespace flagella {
 
 namespace {
 
-const char *const ContactMobilityTypes[] = {"slip", "near_field", "ContactMobility",
-                                            "CONTACT_MOBILITY_", nullptr};
+const char *const ContactMobilityTypes[] = {
+    "slip", "near_field", "near_field_all", "ContactMobility", "CONTACT_MOBILITY_", nullptr};
 
 } // namespace
 
@@ -25,7 +25,8 @@ PetscErrorCode SplitParamsFromOptions(MPI_Comm comm, SplitParams &params) {
   PetscCall(PetscOptionsEnum(
       "-ib_contact_mobility",
       "What the implicit part of a split step moves the repulsion between rods by: slip (the "
-      "slip law alone) or near_field (also the fluid's near-field mobility within the kernel)",
+      "slip law alone), near_field (also the fluid's near-field mobility within the kernel) or "
+      "near_field_all (and every rod's own loads move the other rods' nodes by it too)",
       "ImplicitSplit", ContactMobilityTypes, contact, &contact, nullptr));
   PetscOptionsEnd();
   params.contact_mobility = (ContactMobility)contact;
@@ -51,10 +52,13 @@ PetscErrorCode ImplicitSplit::Setup(MPI_Comm comm, TS ts, const RodSet &rods, IB
   // The system matrix: the within-rod pattern of L's Jacobian plus the blocks of loads between
   // rods, which come and go with the contacts. Its pattern is made anew at every IJacobian
   // (MatResetPreallocation), so that it, and LU's round-off, depend on the state alone: a
-  // restart continues bit for bit. Room for 48 nodes in a position row.
-  const PetscInt n = kRodNodeDof * rods.NumNodes();
+  // restart continues bit for bit. Room for 48 nodes in a position row, and under
+  // near_field_all for the stencils of 24 nodes of other rods.
+  const PetscInt n = kRodNodeDof * rods.NumNodes(),
+                 own = params_.contact_mobility == CONTACT_MOBILITY_NEAR_FIELD_ALL ? 24 * 3 : 0;
   std::vector<PetscInt> nnz(n);
-  for (PetscInt i = 0; i < n; ++i) nnz[i] = 3 * kRodNodeDof + (i % kRodNodeDof < 3 ? 3 * 48 : 0);
+  for (PetscInt i = 0; i < n; ++i)
+    nnz[i] = 3 * kRodNodeDof + (i % kRodNodeDof < 3 ? 3 * 48 + kRodNodeDof * own : 0);
   PetscCall(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 0, nnz.data(), &jacobian_));
   PetscCall(MatSetOption(jacobian_, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
   PetscCall(VecDuplicate(Y, &local_rate_));
@@ -84,7 +88,7 @@ PetscErrorCode ImplicitSplit::MeasureMobilities(MPI_Comm comm, TS ts) {
                         "flagella: -ts_type %s integrates the local coupling implicitly: "
                         "mobility m_t = %.4g um/(g s), m_r = %.4g 1/(g um s)\n",
                         type, (double)drag_.mobility_t, (double)drag_.mobility_r));
-  if (rods_->rods.size() >= 2 && params_.contact_mobility == CONTACT_MOBILITY_NEAR_FIELD) {
+  if (rods_->rods.size() >= 2 && params_.contact_mobility != CONTACT_MOBILITY_SLIP) {
     PetscReal fit_error;
     PetscCall(coupling_->MeasureNearField(&near_field_, &fit_error));
     const Eigen::Vector3d D(coupling_->ContactRange(), 0, 0);
@@ -151,6 +155,7 @@ PetscErrorCode ImplicitSplit::Rate(PetscReal t, Vec Y, Vec L) {
   for (int k = 0; k < (int)V.size(); ++k)
     if (contact_f_[k].squaredNorm() > 0) sources.push_back(k);
   AddNearFieldVelocities(near_field_, contact_X_, sources, contact_f_, V);
+  if (params_.contact_mobility == CONTACT_MOBILITY_NEAR_FIELD_ALL) AddOwnNearField(V);
   PetscScalar *l;
   PetscCall(VecGetArray(L, &l));
   for (size_t k = 0; k < V.size(); ++k)
@@ -171,6 +176,81 @@ void ImplicitSplit::FlattenContact() {
       contact_f_.push_back(k > 0 || spread_motor ? between_loads_[r].f[k]
                                                  : Eigen::Vector3d::Zero().eval());
     }
+}
+
+void ImplicitSplit::FindOwnPairs() {
+  own_pairs_.clear();
+  const double R2 = near_field_.radius * near_field_.radius;
+  const std::vector<PetscInt> &offset = rods_->offset;
+  for (size_t a = 0; a + 1 < offset.size(); ++a)
+    for (size_t b = 0; b + 1 < offset.size(); ++b)
+      if (a != b)
+        for (PetscInt k = offset[a]; k < offset[a + 1]; ++k)
+          for (PetscInt l = offset[b] + 1; l < offset[b + 1]; ++l) // not the motor node
+            if ((contact_X_[k] - contact_X_[l]).squaredNorm() < R2)
+              own_pairs_.push_back({(int)k, (int)l});
+}
+
+// Needs contact_X_ (FlattenContact) and local_loads_.
+void ImplicitSplit::AddOwnNearField(std::vector<Eigen::Vector3d> &V) {
+  own_f_.clear();
+  for (const RodLoads &loads : local_loads_)
+    own_f_.insert(own_f_.end(), loads.f.begin(), loads.f.end());
+  FindOwnPairs();
+  for (const auto &[k, l] : own_pairs_)
+    V[k] += near_field_.Matrix(contact_X_[k] - contact_X_[l]) * own_f_[l];
+}
+
+PetscErrorCode ImplicitSplit::AddOwnNearFieldJacobian(Mat J, Mat B) {
+  PetscFunctionBeginUser;
+  // The rate of a node that is not a motor node is f (1/(zeta_t ds) + m_t) (LocalDragRates),
+  // so J's rows of X_l are that factor times d f_l / d Y.
+  own_f_.clear();
+  for (const RodLoads &loads : local_loads_)
+    own_f_.insert(own_f_.end(), loads.f.begin(), loads.f.end());
+  FindOwnPairs();
+  std::vector<PetscInt> cols;
+  std::vector<PetscScalar> vals;
+  for (const auto &[k, l] : own_pairs_) {
+    if (IsMotorNode(k)) continue;
+    size_t r = 0;
+    while (r + 1 < rods_->rods.size() && rods_->offset[r + 1] <= l) ++r;
+    const double factor = 1 / (drag_.zeta_t * rods_->rods[r].ds) + drag_.mobility_t;
+    const Eigen::Vector3d dX = contact_X_[k] - contact_X_[l];
+    const Eigen::Matrix3d M = near_field_.Matrix(dX) / factor;
+    // The columns of the rows of X_l, and d V_k / d Y = M (d f_l / d Y) on them.
+    std::vector<PetscInt> all;
+    std::vector<Eigen::Vector3d> dfdy; // column j: row c of (d f_l/d Y_j)
+    for (int c = 0; c < 3; ++c) {
+      PetscInt ncols;
+      const PetscInt *cj;
+      const PetscScalar *vj;
+      const PetscInt row = kRodNodeDof * l + c;
+      PetscCall(MatGetRow(J, row, &ncols, &cj, &vj));
+      for (PetscInt i = 0; i < ncols; ++i) {
+        const auto at = std::find(all.begin(), all.end(), cj[i]) - all.begin();
+        if (at == (long)all.size()) all.push_back(cj[i]), dfdy.push_back(Eigen::Vector3d::Zero());
+        dfdy[at][c] = vj[i];
+      }
+      PetscCall(MatRestoreRow(J, row, &ncols, &cj, &vj));
+    }
+    for (int c = 0; c < 3; ++c) {
+      const PetscInt row = kRodNodeDof * k + c;
+      vals.resize(all.size());
+      for (size_t i = 0; i < all.size(); ++i) vals[i] = -M.row(c).dot(dfdy[i]);
+      PetscCall(
+          MatSetValues(B, 1, &row, (PetscInt)all.size(), all.data(), vals.data(), ADD_VALUES));
+    }
+    // The near field's own dependence on X_k - X_l.
+    const Eigen::Matrix<PetscScalar, 3, 3, Eigen::RowMajor> D = -near_field_.Derivative(dX,
+                                                                                        own_f_[l]),
+                                                            minus = -D;
+    PetscInt rows[3], ck[3], cl[3];
+    for (int c = 0; c < 3; ++c) rows[c] = ck[c] = kRodNodeDof * k + c, cl[c] = kRodNodeDof * l + c;
+    PetscCall(MatSetValues(B, 3, rows, 3, ck, D.data(), ADD_VALUES));
+    PetscCall(MatSetValues(B, 3, rows, 3, cl, minus.data(), ADD_VALUES));
+  }
+  PetscFunctionReturn(0);
 }
 
 bool ImplicitSplit::IsMotorNode(PetscInt k) const {
@@ -208,6 +288,11 @@ PetscErrorCode ImplicitSplit::IJacobian(TS ts, PetscReal t, Vec Y, Vec, PetscRea
     PetscCall(MatRestoreRow(J, i, &ncols, &cols, &vals));
   }
   if (split->coupling_) PetscCall(split->AddCrossRodJacobian(ts, t, Y, B));
+  if (split->coupling_ && split->near_field_.radius > 0 &&
+      split->params_.contact_mobility == CONTACT_MOBILITY_NEAR_FIELD_ALL) {
+    // AddNearFieldJacobian left the loads at Y in local_loads_ and its nodes in contact_X_.
+    PetscCall(split->AddOwnNearFieldJacobian(J, B));
+  }
   PetscCall(MatAssemblyBegin(B, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(B, MAT_FINAL_ASSEMBLY));
   if (A != B) {

@@ -18,9 +18,15 @@
 
 namespace flagella {
 
-// What the implicit part of a split step moves loads between rods by: the slip alone, or the
-// slip plus the fluid's near-field mobility (near_field.hpp).
-enum ContactMobility { CONTACT_MOBILITY_SLIP, CONTACT_MOBILITY_NEAR_FIELD };
+// What the implicit part of a split step moves loads between rods by: the slip alone, the slip
+// plus the fluid's near-field mobility (near_field.hpp), or that and the near field of every
+// rod's own loads at the other rods' nodes (in a bundle a node moves with its partners' loads
+// as well as its own).
+enum ContactMobility {
+  CONTACT_MOBILITY_SLIP,
+  CONTACT_MOBILITY_NEAR_FIELD,
+  CONTACT_MOBILITY_NEAR_FIELD_ALL
+};
 
 struct SplitParams {
   // Factor on LocalMobility: a margin over the straight line it measures (coiled turns and a
@@ -57,6 +63,13 @@ private:
   PetscErrorCode Rate(PetscReal t, Vec Y, Vec L);
   PetscErrorCode AddCrossRodJacobian(TS ts, PetscReal t, Vec Y, Mat B);
   PetscErrorCode AddNearFieldJacobian(PetscReal t, Mat B);
+  // Under CONTACT_MOBILITY_NEAR_FIELD_ALL: the pairs (k, l) of nodes of different rods within
+  // the near field's reach, l not a motor node, in own_pairs_; V_k += M_nf(X_k - X_l) f_l of
+  // the rods' own loads f (local_loads_) for each, and B -= its Jacobian, d f_l / d Y taken
+  // from the rows of l in J, the coloring's Jacobian of the local rate.
+  void FindOwnPairs();
+  void AddOwnNearField(std::vector<Eigen::Vector3d> &V);
+  PetscErrorCode AddOwnNearFieldJacobian(Mat J, Mat B);
   void FlattenContact();
   bool IsMotorNode(PetscInt k) const;
 
@@ -75,6 +88,8 @@ private:
   NearFieldMobility near_field_;
   std::vector<Eigen::Vector3d> contact_X_, contact_f_, contact_V_, node_velocity_;
   std::vector<CrossRodBlock> near_sources_, near_blocks_;
+  std::vector<std::pair<int, int>> own_pairs_;
+  std::vector<Eigen::Vector3d> own_f_;
 };
 
 } // namespace flagella
