@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """Time steps of rods in contact: each stepping variant from an archived bundle, against a reference.
 
-Every variant (rosw 2m with the contacts implicit, options/pair_stepping.opts, unless it says
-"before", "mri" or another -ts_rosw_type) continues an archived bundle (--run: the 64^3 LL
+Every variant (rosw 2m with the contacts implicit; "recommended" is options/pair_stepping.opts,
+"spring" the same with eq. 28's spring and the near field of the repulsion only, as it was
+before the constraint, and most variants change "spring") continues an archived bundle (--run: the 64^3 LL
 CCW-CCW one at t = 0.5 s by default, or the 96^3 one at t = 0.3 s) for --window seconds
 with its own time stepping, one run at a time, and is compared with the reference run over the
 same window. For each variant it prints a Markdown row: mean dt, ms per step, simulated seconds
@@ -28,6 +29,10 @@ import statistics
 
 import flagella_run
 
+# options/pair_stepping.opts with the paper's spring at the run's c_r (--repulsion-stiffness,
+# "{c_r}") and the near field of the repulsion alone: the recommendation before the constraint.
+SPRING = ["-options_file", "options/pair_stepping.opts", "-ib_contact_treatment", "spring",
+          "-ib_repulsion_stiffness", "{c_r}", "-ib_contact_mobility", "near_field"]
 # name: (options after the archived run's own, a description for the table)
 VARIANTS = {
     "reference": (["-ts_adapt_type", "none", "-ts_dt", "2.5e-6"], "reference: fixed 2.5e-6 s"),
@@ -39,26 +44,26 @@ VARIANTS = {
     "adapt_1e-4": ([], "adaptive 1e-4, the basic controller"),
     "fixed_2e-5": (["-ts_adapt_type", "none", "-ts_dt", "2e-5"], "fixed 2e-5 s"),
     "recommended": (["-options_file", "options/pair_stepping.opts"], "options/pair_stepping.opts"),
-    "dsp_2e-4": (["-options_file", "options/pair_stepping.opts", "-ts_rtol", "2e-4", "-ts_atol",
-                  "2e-4"], "options/pair_stepping.opts with tolerances 2e-4"),
-    "dsp_4e-4": (["-options_file", "options/pair_stepping.opts", "-ts_rtol", "4e-4", "-ts_atol",
-                  "4e-4"], "options/pair_stepping.opts with tolerances 4e-4"),
+    "spring": (SPRING, "spring: pair_stepping.opts with eq. 28's spring, near field of the "
+               "repulsion only"),
+    "dsp_2e-4": (SPRING + ["-ts_rtol", "2e-4", "-ts_atol", "2e-4"], "spring, tolerances 2e-4"),
+    "dsp_4e-4": (SPRING + ["-ts_rtol", "4e-4", "-ts_atol", "4e-4"], "spring, tolerances 4e-4"),
     "fixed_3e-5": (["-ts_adapt_type", "none", "-ts_dt", "3e-5"], "fixed 3e-5 s"),
     "fixed_4e-5": (["-ts_adapt_type", "none", "-ts_dt", "4e-5"], "fixed 4e-5 s"),
 }
 # Other Rosenbrock-W types with the same adaptive steps (-ts_rosw_type).
 for rosw in ("ra34pw2", "rodas3", "ra3pw"):
-    VARIANTS[rosw] = (VARIANTS["recommended"][0] + ["-ts_rosw_type", rosw],
-                      f"options/pair_stepping.opts, -ts_rosw_type {rosw}")
+    VARIANTS[rosw] = (SPRING + ["-ts_rosw_type", rosw],
+                      f"spring, -ts_rosw_type {rosw}")
 for tol in ("2.5e-5", "5e-5", "2e-4"):
     VARIANTS[f"ra34pw2_{tol}"] = (
         VARIANTS["ra34pw2"][0] + ["-ts_rtol", tol, "-ts_atol", tol],
-        f"options/pair_stepping.opts, -ts_rosw_type ra34pw2, tolerances {tol}")
+        f"spring, -ts_rosw_type ra34pw2, tolerances {tol}")
 # Absolute tolerances only: positions to atol um wherever the rods are in the box.
 for atol in ("2e-4", "4e-4"):
     VARIANTS[f"ra34pw2_atol_{atol}"] = (
         VARIANTS["ra34pw2"][0] + ["-ts_rtol", "0", "-ts_atol", atol],
-        f"options/pair_stepping.opts, -ts_rosw_type ra34pw2, -ts_rtol 0 -ts_atol {atol}")
+        f"spring, -ts_rosw_type ra34pw2, -ts_rtol 0 -ts_atol {atol}")
 # Linearly implicit Euler (one fluid solve a step, first order), fixed steps.
 for dt in ("1e-5", "2e-5", "4e-5"):
     VARIANTS[f"theta1_{dt}"] = (["-ts_rosw_type", "theta1", "-ts_adapt_type", "none", "-ts_dt", dt],
@@ -76,18 +81,18 @@ for dt, substeps in (("5e-6", 1), ("1e-5", 2), ("4e-5", 8), ("4e-5", 4), ("5e-5"
 # the force each pair carried at the last step's end.
 for cr in ("0.5", "1", "2", "5"):
     VARIANTS[f"constraint_{cr}"] = (
-        VARIANTS["recommended"][0] + ["-ib_contact_treatment", "constraint",
+        SPRING + ["-ib_contact_treatment", "constraint",
                                       "-ib_repulsion_stiffness", cr],
-        f"options/pair_stepping.opts, -ib_contact_treatment constraint, c_r = {cr}")
+        f"spring, -ib_contact_treatment constraint, c_r = {cr}")
 for cr in ("0.5", "1", "2"):
     for tol in ("2e-4", "3e-4", "4e-4"):
         VARIANTS[f"constraint_{cr}_{tol}"] = (
             VARIANTS[f"constraint_{cr}"][0] + ["-ts_rtol", tol, "-ts_atol", tol],
-            f"options/pair_stepping.opts, -ib_contact_treatment constraint, c_r = {cr}, "
+            f"spring, -ib_contact_treatment constraint, c_r = {cr}, "
             f"tolerances {tol}")
     VARIANTS[f"constraint_{cr}_ra34pw2"] = (
         VARIANTS[f"constraint_{cr}"][0] + ["-ts_rosw_type", "ra34pw2"],
-        f"options/pair_stepping.opts, -ib_contact_treatment constraint, c_r = {cr}, ra34pw2")
+        f"spring, -ib_contact_treatment constraint, c_r = {cr}, ra34pw2")
 # The constraint with a larger factor on the local mobility of the implicit part: in a bundle
 # each node also moves with the other rod's loads on its partners, which the factor 2 leaves
 # to the explicit part.
@@ -97,22 +102,22 @@ for cr in ("1", "2"):
             VARIANTS[f"constraint_{cr}_{tol}_scale{scale}"] = (
                 VARIANTS[f"constraint_{cr}"][0] + ["-ts_rtol", tol, "-ts_atol", tol,
                                                    "-ib_local_mobility_scale", scale],
-                f"options/pair_stepping.opts, -ib_contact_treatment constraint, c_r = {cr}, "
+                f"spring, -ib_contact_treatment constraint, c_r = {cr}, "
                 f"tolerances {tol}, -ib_local_mobility_scale {scale}")
 # The near field of the rods' own loads at the other rod's nodes in the implicit part too.
 NEAR_FIELD_ALL = ["-ib_contact_mobility", "near_field_all"]
-VARIANTS["nfall"] = (VARIANTS["recommended"][0] + NEAR_FIELD_ALL,
-                     "options/pair_stepping.opts, -ib_contact_mobility near_field_all")
+VARIANTS["nfall"] = (SPRING + NEAR_FIELD_ALL,
+                     "spring, -ib_contact_mobility near_field_all")
 for tol in ("2e-4", "4e-4"):
     VARIANTS[f"nfall_{tol}"] = (VARIANTS["nfall"][0] + ["-ts_rtol", tol, "-ts_atol", tol],
-                                f"options/pair_stepping.opts, near_field_all, tolerances {tol}")
+                                f"spring, near_field_all, tolerances {tol}")
 for name in ("constraint_1", "constraint_1_2e-4", "constraint_2", "constraint_2_2e-4"):
     VARIANTS[f"{name}_nfall"] = (VARIANTS[name][0] + NEAR_FIELD_ALL,
                                  VARIANTS[name][1] + ", near_field_all")
 for scale in ("3", "4"):
     VARIANTS[f"recommended_scale{scale}"] = (
-        VARIANTS["recommended"][0] + ["-ib_local_mobility_scale", scale],
-        f"options/pair_stepping.opts, -ib_local_mobility_scale {scale}")
+        SPRING + ["-ib_local_mobility_scale", scale],
+        f"spring, -ib_local_mobility_scale {scale}")
 for scale in ("1.5", "3"):
     VARIANTS[f"mri_1e-4_10_scale{scale}"] = (
         VARIANTS["mri_1e-4_10"][0] + ["-ib_local_mobility_scale", scale],
@@ -138,7 +143,8 @@ def run(name, extra, args, t0, step0):
                "-restart", checkpoint, "-output_dir", out, "-checkpoint_interval", "0",
                "-ts_max_time", repr(t0 + args.window), "-output_interval", "1e-3",
                "-ib_repulsion_stiffness", repr(args.repulsion_stiffness),
-               "-fft_wisdom", os.path.join(args.out, "fftw_wisdom"), *extra]
+               "-fft_wisdom", os.path.join(args.out, "fftw_wisdom"),
+               *(x.replace("{c_r}", repr(args.repulsion_stiffness)) for x in extra)]
     os.makedirs(out, exist_ok=True)
     with open(os.path.join(out, "log.txt"), "w") as log:
         child = flagella_run.run(command, out, log)

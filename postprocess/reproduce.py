@@ -11,8 +11,11 @@ paper's D = 0.04 um; on coarser grids a shorter range lets the rods pass between
 nodes (ds = h/2 > D).
 The repulsion stiffness is a penalty (--repulsion-stiffness, default 20 g/s^2 against the
 paper's 200, the value of the archived runs): the rods in contact stay at >= 0.97 D with it
-(>= 0.998 D with 200; 32^3, LL CW-CW at 0.35 s). With the contacts in the implicit part
-(--pair-stepping) 200 is as stable as 20 (postprocess/SPEED_ACCURACY.md section 5).
+(>= 0.998 D with 200; 32^3, LL CW-CW at 0.35 s). options/pair_stepping.opts, which comes
+after it, makes the contact a constraint (pressed pairs at D) with its own c_r = 1. For the
+paper's spring, give --pair-stepping a file that includes it and then sets
+`-ib_contact_treatment spring -ib_repulsion_stiffness C` (postprocess/SPEED_ACCURACY.md
+section 5).
 
 Bundling criterion (pairs), evaluated at every output of pairs.csv:
     bundled(t)  <=>  distal separation < --bundle-separation (default 1.0 um, 0.64 of the
