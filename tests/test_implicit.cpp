@@ -208,11 +208,12 @@ void CheckSplitJacobianInContact(const std::string &mobility) {
     const PetscScalar *fd, *jv;
     PETSC_OK(VecGetArrayRead(Fp, &fd));
     PETSC_OK(VecGetArrayRead(JV, &jv));
-    double rod0_fd = 0, rod0_err = 0, all_fd = 0, all_err = 0;
+    double rod0_fd = 0, rod0_err = 0, all_fd = 0, all_err = 0, q_fd = 0, q_err = 0;
     for (PetscInt i = 0; i < n; ++i) {
       const double e = std::abs(fd[i] - jv[i]), m = std::abs(fd[i]);
       all_fd = std::max(all_fd, m), all_err = std::max(all_err, e);
       if (i < rod1) rod0_fd = std::max(rod0_fd, m), rod0_err = std::max(rod0_err, e);
+      if (i % kRodNodeDof >= 3) q_fd = std::max(q_fd, m), q_err = std::max(q_err, e);
     }
     PETSC_OK(VecRestoreArrayRead(Fp, &fd));
     PETSC_OK(VecRestoreArrayRead(JV, &jv));
@@ -221,6 +222,8 @@ void CheckSplitJacobianInContact(const std::string &mobility) {
     EXPECT_GT(rod0_fd, 1e-3 * all_fd); // rod 0 does feel rod 1
     EXPECT_LT(rod0_err, 1e-5 * rod0_fd);
     EXPECT_LT(all_err, 1e-5 * all_fd);
+    std::printf("  quaternion rows: |dF/dY V| %.3e, error %.3e\n", q_fd, q_err);
+    EXPECT_LT(q_err, 1e-5 * q_fd); // the triads' rows on their own scale
   }
   for (Vec *w : {&Ydot, &V, &Yp, &Ym, &Fp, &Fm, &JV}) PETSC_OK(VecDestroy(w));
   PETSC_OK(sim.Destroy());

@@ -122,6 +122,35 @@ INSTANTIATE_TEST_SUITE_P(Models, Restart,
                                            "-fluid_model stokes -ts_type rosw -ts_rosw_type 2m "
                                            "-ts_adapt_type none" PRESSED));
 #undef IN_CONTACT
+
+// A run that stops as unstable writes the state before the failed step, with the contacts'
+// carried forces that went with it: restarted from there it continues as a run that never
+// stopped does from its checkpoint of the same step. Pressed rods as in the fifth instance
+// above; -max_strain 1.3e-3 stops the run in its second step.
+TEST(RestartAfterStop, TheStoppedRunsCheckpointContinuesLikeTheUninterruptedRun) {
+  const std::string scene =
+      kScene + " -fluid_model stokes -ts_type rosw -ts_rosw_type 2m -ts_adapt_type none" PRESSED;
+  const std::string whole = SharedTempDir("flagella_restart_good_"),
+                    stopped = SharedTempDir("flagella_restart_stopped_");
+  RunSteps(scene + " -checkpoint_interval 5e-7", whole, 1);
+  PETSC_OK(PetscOptionsClear(nullptr));
+  PETSC_OK(PetscOptionsInsertString(
+      nullptr,
+      (scene + " -max_strain 1.3e-3 -output_dir " + stopped + " -ts_max_steps 40").c_str()));
+  {
+    Simulation sim;
+    ASSERT_EQ(sim.Setup(PETSC_COMM_WORLD), 0);
+    ASSERT_EQ(sim.Run(), 0);
+    EXPECT_TRUE(sim.Stopped());
+    PETSC_OK(sim.Destroy());
+  }
+  ASSERT_TRUE(std::filesystem::exists(stopped + "/checkpoint_1.h5"));
+  const auto a = RunSteps(scene + " -restart " + whole + "/checkpoint_1.h5", whole, 40);
+  const auto b = RunSteps(scene + " -restart " + stopped + "/checkpoint_1.h5", stopped, 40);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i], b[i]) << "state entry " << i;
+  RemoveDir(whole), RemoveDir(stopped);
+}
 #undef PRESSED
 
 TEST(RestartErrors, MismatchedRodsOrGridAreRejected) {

@@ -8,11 +8,12 @@
 //                      indices over all rods in order)
 //   /markers           the tracer markers' positions x0,y0,z0,x1,... (when there are markers)
 //   /marker_seed_time  their seeding times
+//   /rod_parameters    per rod: length, a1, a2, a3, b1, b2, b3, kappa1, kappa2, tau (signed)
+//   /hook_parameters   per rod: hook segments, hook_a1, hook_a2
 //   attributes of /rods: time, step, dt, next_output, next_checkpoint, rod_count, nodes,
-//   markers, marker_seedings, contact_pairs, grid_n0, grid_n1, grid_n2 (0 without a grid),
-//   domain_length0..2 (um), fluid_model (the FluidModelType), and options (the resolved options
-//   database as text) /rod_parameters    per rod: length, a1, a2, a3, b1, b2, b3, kappa1, kappa2,
-//   tau (signed) /hook_parameters   per rod: hook segments, hook_a1, hook_a2
+//   markers, marker_seedings, grid_n0, grid_n1, grid_n2 (0 without a grid), domain_length0..2
+//   (um), fluid_model (the FluidModelType), contact_pairs, and options (the resolved options
+//   database as text)
 // Checkpoints written before domain_length, fluid_model, contact_pairs, /rod_parameters,
 // /hook_parameters and /motor_angle existed are read with those unknown (domain_length 0,
 // fluid_model -1, contact_pairs 0, the others empty).

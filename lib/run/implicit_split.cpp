@@ -58,7 +58,7 @@ PetscErrorCode ImplicitSplit::Setup(MPI_Comm comm, TS ts, const RodSet &rods, IB
                  own = params_.contact_mobility == CONTACT_MOBILITY_NEAR_FIELD_ALL ? 24 * 3 : 0;
   std::vector<PetscInt> nnz(n);
   for (PetscInt i = 0; i < n; ++i)
-    nnz[i] = 3 * kRodNodeDof + (i % kRodNodeDof < 3 ? 3 * 48 + kRodNodeDof * own : 0);
+    nnz[i] = std::min(n, 3 * kRodNodeDof + (i % kRodNodeDof < 3 ? 3 * 48 + kRodNodeDof * own : 0));
   PetscCall(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 0, nnz.data(), &jacobian_));
   PetscCall(MatSetOption(jacobian_, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
   PetscCall(VecDuplicate(Y, &local_rate_));

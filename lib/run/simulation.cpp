@@ -531,12 +531,14 @@ PetscErrorCode Simulation::PostStep(TS ts) {
   PetscCall(TSGetStepNumber(ts, &step));
   PetscCall(TSGetSolution(ts, &Y));
   PetscCall(RodStateNormalizeAndImposeMotors(sim->rods_, t, Y));
-  if (sim->fluid_) {
+  sim->UpdateMotors(t, Y);
+  PetscCall(sim->CheckState(step, t, Y));
+  // The laws' own state (the contacts' carried forces) follows a good step only: a run that
+  // stops writes the state before the step, with what went with it.
+  if (sim->fluid_ && !sim->Stopped()) {
     PetscCall(RodStateGetNodes(sim->rods_, Y, sim->nodes_));
     sim->coupling_.AcceptStep(sim->nodes_);
   }
-  sim->UpdateMotors(t, Y);
-  PetscCall(sim->CheckState(step, t, Y));
   // Forward Euler with the fluid velocity of the step's last right-hand side.
   if (sim->markers_.Enabled() && !sim->Stopped())
     PetscCall(sim->markers_.Move(sim->grid_, (int)sim->coupling_params_.kernel_width,
