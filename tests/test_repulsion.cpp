@@ -31,32 +31,56 @@ struct RandomNodes {
   }
 };
 
+// Eq. 28 about the carried forces (none: eq. 28 alone) summed over every pair of nodes of
+// different rods: force max(0, lambda + c (1 - d/D)) along r, c = c_r times the mean spacing.
+struct DirectSum {
+  std::vector<Vector3d> f;
+  long pairs = 0, beyond = 0, released = 0; // pushing; of them beyond D; within D not pushing
+};
+DirectSum DirectRepulsion(const RepulsionParams &params, const std::vector<Vector3d> &X,
+                          const std::vector<int> &rod, const std::vector<double> &ds,
+                          const CarriedForces *carried = nullptr) {
+  const double D = params.distance;
+  DirectSum sum;
+  sum.f.assign(X.size(), Vector3d::Zero());
+  for (int k = 0; k < (int)X.size(); ++k)
+    for (int l = k + 1; l < (int)X.size(); ++l) {
+      if (rod[k] == rod[l]) continue;
+      const Vector3d r = X[k] - X[l];
+      const double d = r.norm(), c = params.stiffness * 0.5 * (ds[k] + ds[l]);
+      const auto it = carried ? carried->find({k, l}) : CarriedForces::const_iterator();
+      const double lambda = carried && it != carried->end() ? it->second : 0,
+                   force = lambda + c * (1 - d / D);
+      if (d < D && force <= 0) ++sum.released;
+      if (force <= 0) continue;
+      sum.f[k] += force * r / d;
+      sum.f[l] -= force * r / d;
+      ++sum.pairs;
+      sum.beyond += d >= D;
+    }
+  return sum;
+}
+
+// f equals the direct sum node by node and sums to zero.
+void ExpectDirectSumAndBalance(const std::vector<Vector3d> &f, const DirectSum &direct) {
+  Vector3d total = Vector3d::Zero();
+  for (size_t k = 0; k < f.size(); ++k) {
+    EXPECT_LT((f[k] - direct.f[k]).norm(), 1e-12);
+    total += f[k];
+  }
+  EXPECT_LT(total.norm(), 1e-12);
+}
+
 TEST(Repulsion, CellListMatchesDirectSumAndBalances) {
   const int count = 600;
   const auto [X, rod, ds] = RandomNodes(3, count, 3, 0.3, 0.3);
   RepulsionParams params;
-  std::vector<Vector3d> f(count, Vector3d::Zero()), g(count, Vector3d::Zero());
+  std::vector<Vector3d> f(count, Vector3d::Zero());
   const long pairs = AddRepulsion(params, X, rod, ds, f);
-  long direct_pairs = 0;
-  for (int k = 0; k < count; ++k)
-    for (int l = k + 1; l < count; ++l) {
-      const Vector3d r = X[k] - X[l];
-      const double d = r.norm();
-      if (rod[k] == rod[l] || d >= params.distance) continue;
-      const Vector3d force =
-          0.5 * (ds[k] + ds[l]) * params.stiffness * (1 - d / params.distance) * r / d;
-      g[k] += force;
-      g[l] -= force;
-      ++direct_pairs;
-    }
+  const DirectSum direct = DirectRepulsion(params, X, rod, ds);
   EXPECT_GT(pairs, 50);
-  EXPECT_EQ(pairs, direct_pairs);
-  Vector3d total = Vector3d::Zero();
-  for (int k = 0; k < count; ++k) {
-    EXPECT_LT((f[k] - g[k]).norm(), 1e-12);
-    total += f[k];
-  }
-  EXPECT_LT(total.norm(), 1e-12);
+  EXPECT_EQ(pairs, direct.pairs);
+  ExpectDirectSumAndBalance(f, direct);
 }
 
 TEST(Repulsion, PushesApartWithinRangeOnly) {
@@ -91,36 +115,17 @@ TEST(Repulsion, CarriedForcesMatchDirectSumAndReachBeyondD) {
       const double d = (X[k] - X[l]).norm(), c = params.stiffness * 0.5 * (ds[k] + ds[l]);
       if (rod[k] != rod[l] && d < 2 * D) carried[{k, l}] = c * (d / D - uni(gen) + 1) - c * 0.6;
     }
-  std::vector<Vector3d> f(count, Vector3d::Zero()), g(count, Vector3d::Zero());
+  std::vector<Vector3d> f(count, Vector3d::Zero());
   const long pairs = AddRepulsion(params, X, rod, ds, f, &carried);
-  long direct_pairs = 0, beyond = 0, released = 0;
-  for (int k = 0; k < count; ++k)
-    for (int l = k + 1; l < count; ++l) {
-      if (rod[k] == rod[l]) continue;
-      const Vector3d r = X[k] - X[l];
-      const double d = r.norm(), c = params.stiffness * 0.5 * (ds[k] + ds[l]);
-      const auto it = carried.find({k, l});
-      const double lambda = it == carried.end() ? 0 : it->second, force = lambda + c * (1 - d / D);
-      if (d < D && force <= 0) ++released;
-      if (force <= 0) continue;
-      g[k] += force * r / d;
-      g[l] -= force * r / d;
-      ++direct_pairs;
-      beyond += d >= D;
-    }
-  EXPECT_GT(beyond, 20);
-  EXPECT_GT(released, 20);
-  EXPECT_EQ(pairs, direct_pairs);
-  Vector3d total = Vector3d::Zero();
-  for (int k = 0; k < count; ++k) {
-    EXPECT_LT((f[k] - g[k]).norm(), 1e-12);
-    total += f[k];
-  }
-  EXPECT_LT(total.norm(), 1e-12);
+  const DirectSum direct = DirectRepulsion(params, X, rod, ds, &carried);
+  EXPECT_GT(direct.beyond, 20);
+  EXPECT_GT(direct.released, 20);
+  EXPECT_EQ(pairs, direct.pairs);
+  ExpectDirectSumAndBalance(f, direct);
   // The step's end: the pushing pairs, with their forces, become the carried forces.
   CarriedForces next = carried;
   UpdateCarriedForces(params, X, rod, ds, next);
-  EXPECT_EQ((long)next.size(), direct_pairs);
+  EXPECT_EQ((long)next.size(), direct.pairs);
   for (const auto &[pair, lambda] : next) {
     const auto [k, l] = pair;
     ASSERT_LT(k, l);

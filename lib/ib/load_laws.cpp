@@ -89,12 +89,12 @@ void RepulsionLoadLaw::AcceptStep(const RodSet &rods, const std::vector<RodNodes
   if (params_.treatment != CONTACT_CONSTRAINT) return;
   Gather(rods, nodes);
   UpdateCarriedForces(params_, X_, rod_, ds_, carried_);
-  // Two motor nodes (each rod's node 0, held at its motor) cannot move apart: their pair's
-  // force would grow without bound, so it carries none.
-  std::vector<bool> held(X_.size(), false);
-  for (size_t r = 0, k = 0; r < nodes.size(); k += nodes[r++].size()) held[k] = true;
+  // Two motor nodes (held at their motors) cannot move apart: their pair's force would grow
+  // without bound, so it carries none.
   for (auto it = carried_.begin(); it != carried_.end();)
-    it = held[it->first.first] && held[it->first.second] ? carried_.erase(it) : std::next(it);
+    it = rods.IsMotorNode(it->first.first) && rods.IsMotorNode(it->first.second)
+             ? carried_.erase(it)
+             : std::next(it);
 }
 
 } // namespace flagella

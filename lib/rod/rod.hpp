@@ -42,6 +42,7 @@
 #include "rod/motor.hpp"
 #include "rod/rod_kernels.hpp"
 
+#include <algorithm>
 #include <petscvec.h>
 
 #include <memory>
@@ -63,6 +64,13 @@ struct RodSet {
   std::vector<RodParams> rods;
   std::vector<PetscInt> offset; // first global node of each rod; offset.back() = total nodes
   PetscInt NumNodes() const { return offset.empty() ? 0 : offset.back(); }
+  // The rod of global node k, and whether k is a rod's first node (its motor node).
+  std::size_t RodOf(PetscInt k) const {
+    return std::upper_bound(offset.begin(), offset.end() - 1, k) - offset.begin() - 1;
+  }
+  bool IsMotorNode(PetscInt k) const {
+    return std::binary_search(offset.begin(), offset.end() - 1, k);
+  }
 };
 
 constexpr PetscInt kRodNodeDof = 7;

@@ -159,7 +159,7 @@ PetscErrorCode ImplicitSplit::Rate(PetscReal t, Vec Y, Vec L) {
   PetscScalar *l;
   PetscCall(VecGetArray(L, &l));
   for (size_t k = 0; k < V.size(); ++k)
-    if (!IsMotorNode((PetscInt)k))
+    if (!rods_->IsMotorNode((PetscInt)k))
       for (int c = 0; c < 3; ++c) l[kRodNodeDof * k + c] += V[k][c];
   PetscCall(VecRestoreArray(L, &l));
   PetscFunctionReturn(0);
@@ -192,11 +192,15 @@ void ImplicitSplit::FindOwnPairs() {
 }
 
 // Needs contact_X_ (FlattenContact) and local_loads_.
-void ImplicitSplit::AddOwnNearField(std::vector<Eigen::Vector3d> &V) {
+void ImplicitSplit::GatherOwnLoads() {
   own_f_.clear();
   for (const RodLoads &loads : local_loads_)
     own_f_.insert(own_f_.end(), loads.f.begin(), loads.f.end());
   FindOwnPairs();
+}
+
+void ImplicitSplit::AddOwnNearField(std::vector<Eigen::Vector3d> &V) {
+  GatherOwnLoads();
   for (const auto &[k, l] : own_pairs_)
     V[k] += near_field_.Matrix(contact_X_[k] - contact_X_[l]) * own_f_[l];
 }
@@ -205,22 +209,17 @@ PetscErrorCode ImplicitSplit::AddOwnNearFieldJacobian(Mat J, Mat B) {
   PetscFunctionBeginUser;
   // The rate of a node that is not a motor node is f (1/(zeta_t ds) + m_t) (LocalDragRates),
   // so J's rows of X_l are that factor times d f_l / d Y.
-  own_f_.clear();
-  for (const RodLoads &loads : local_loads_)
-    own_f_.insert(own_f_.end(), loads.f.begin(), loads.f.end());
-  FindOwnPairs();
-  std::vector<PetscInt> cols;
+  GatherOwnLoads();
+  // The columns of the rows of X_l, and d f_l / d Y on them (dfdy[i]: column all[i]).
+  std::vector<PetscInt> all;
+  std::vector<Eigen::Vector3d> dfdy;
   std::vector<PetscScalar> vals;
   for (const auto &[k, l] : own_pairs_) {
-    if (IsMotorNode(k)) continue;
-    size_t r = 0;
-    while (r + 1 < rods_->rods.size() && rods_->offset[r + 1] <= l) ++r;
-    const double factor = 1 / (drag_.zeta_t * rods_->rods[r].ds) + drag_.mobility_t;
+    if (rods_->IsMotorNode(k)) continue;
+    const double factor = 1 / (drag_.zeta_t * rods_->rods[rods_->RodOf(l)].ds) + drag_.mobility_t;
     const Eigen::Vector3d dX = contact_X_[k] - contact_X_[l];
     const Eigen::Matrix3d M = near_field_.Matrix(dX) / factor;
-    // The columns of the rows of X_l, and d V_k / d Y = M (d f_l / d Y) on them.
-    std::vector<PetscInt> all;
-    std::vector<Eigen::Vector3d> dfdy; // column j: row c of (d f_l/d Y_j)
+    all.clear(), dfdy.clear();
     for (int c = 0; c < 3; ++c) {
       PetscInt ncols;
       const PetscInt *cj;
@@ -251,10 +250,6 @@ PetscErrorCode ImplicitSplit::AddOwnNearFieldJacobian(Mat J, Mat B) {
     PetscCall(MatSetValues(B, 3, rows, 3, cl, minus.data(), ADD_VALUES));
   }
   PetscFunctionReturn(0);
-}
-
-bool ImplicitSplit::IsMotorNode(PetscInt k) const {
-  return std::binary_search(rods_->offset.begin(), rods_->offset.end() - 1, k);
 }
 
 // F(t, Y, Ydot) = Ydot - L(t, Y).
@@ -319,10 +314,8 @@ PetscErrorCode ImplicitSplit::AddCrossRodJacobian(TS ts, PetscReal t, Vec Y, Mat
   coupling_->CrossRodJacobian(t, dt, local_nodes_,
                               (PetscInt)V.size() == rods.NumNodes() ? &V : nullptr, cross_blocks_);
   for (const CrossRodBlock &b : cross_blocks_) {
-    size_t r = 0;
-    while (r + 1 < rods.rods.size() && rods.offset[r + 1] <= b.k) ++r;
-    if (b.k == rods.offset[r]) continue; // a motor node does not move
-    const PetscReal mobility = 1 / (drag_.zeta_t * rods.rods[r].ds);
+    if (rods.IsMotorNode(b.k)) continue; // a motor node does not move
+    const PetscReal mobility = 1 / (drag_.zeta_t * rods.rods[rods.RodOf(b.k)].ds);
     const Eigen::Matrix<PetscScalar, 3, 3, Eigen::RowMajor> value = -mobility * b.dfdx,
                                                             self = -value;
     PetscInt rows[3], cols[3];
@@ -343,10 +336,10 @@ PetscErrorCode ImplicitSplit::AddNearFieldJacobian(PetscReal t, Mat B) {
   const bool spread_motor = coupling_->Params().motor_reaction == MOTOR_REACTION_SPREAD;
   near_sources_.clear();
   for (const CrossRodBlock &b : cross_blocks_)
-    if (spread_motor || !IsMotorNode(b.k)) near_sources_.push_back(b);
+    if (spread_motor || !rods_->IsMotorNode(b.k)) near_sources_.push_back(b);
   NearFieldJacobian(near_field_, contact_X_, contact_f_, near_sources_, near_blocks_);
   for (const CrossRodBlock &b : near_blocks_) {
-    if (IsMotorNode(b.k)) continue;
+    if (rods_->IsMotorNode(b.k)) continue;
     const Eigen::Matrix<PetscScalar, 3, 3, Eigen::RowMajor> value = -b.dfdx;
     PetscInt rows[3], cols[3];
     for (int c = 0; c < 3; ++c) rows[c] = kRodNodeDof * b.k + c, cols[c] = kRodNodeDof * b.l + c;

@@ -68,10 +68,10 @@ private:
   // the rods' own loads f (local_loads_) for each, and B -= its Jacobian, d f_l / d Y taken
   // from the rows of l in J, the coloring's Jacobian of the local rate.
   void FindOwnPairs();
+  void GatherOwnLoads(); // own_f_ from local_loads_, and FindOwnPairs
   void AddOwnNearField(std::vector<Eigen::Vector3d> &V);
   PetscErrorCode AddOwnNearFieldJacobian(Mat J, Mat B);
   void FlattenContact();
-  bool IsMotorNode(PetscInt k) const;
 
   const RodSet *rods_ = nullptr;
   IBCoupling *coupling_ = nullptr;
