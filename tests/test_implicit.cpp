@@ -180,6 +180,9 @@ void CheckSplitJacobianInContact(const std::string &mobility) {
   const double eps = 1e-7, shift = 1e5, t = 0;
   Mat A, B;
   ASSERT_EQ(TSGetIJacobian(ts, &A, &B, nullptr, nullptr), 0);
+  // Twice, first at another shift: the second keeps the first's pattern and writes its values
+  // into it (NodeRows).
+  ASSERT_EQ(TSComputeIJacobian(ts, t, Y, Ydot, 3 * shift, A, B, PETSC_TRUE), 0);
   ASSERT_EQ(TSComputeIJacobian(ts, t, Y, Ydot, shift, A, B, PETSC_TRUE), 0);
   for (const bool both : {false, true}) {
     // A smooth perturbation of rod 1's positions (node k moves by (sin, cos, 0) of 0.3 k), and

@@ -50,17 +50,11 @@ PetscErrorCode ImplicitSplit::Setup(MPI_Comm comm, TS ts, const RodSet &rods, IB
   drag_problem_.context = this;
   PetscCall(LocalDragCreateJacobian(PETSC_COMM_SELF, drag_problem_));
   // The system matrix: the within-rod pattern of L's Jacobian plus the blocks of loads between
-  // rods, which come and go with the contacts. Its pattern is made anew at every IJacobian
-  // (MatResetPreallocation), so that it, and LU's round-off, depend on the state alone: a
-  // restart continues bit for bit. Room for 48 nodes in a position row, and under
-  // near_field_all for the stencils of 24 nodes of other rods.
-  const PetscInt n = kRodNodeDof * rods.NumNodes(),
-                 own = params_.contact_mobility == CONTACT_MOBILITY_NEAR_FIELD_ALL ? 24 * 3 : 0;
-  std::vector<PetscInt> nnz(n);
-  for (PetscInt i = 0; i < n; ++i)
-    nnz[i] = std::min(n, 3 * kRodNodeDof + (i % kRodNodeDof < 3 ? 3 * 48 + kRodNodeDof * own : 0));
-  PetscCall(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 0, nnz.data(), &jacobian_));
-  PetscCall(MatSetOption(jacobian_, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
+  // rods, which come and go with the contacts. Its pattern is that of the rows IJacobian
+  // assembles (NodeRows), so that it, and LU's round-off, depend on the state alone: a restart
+  // continues bit for bit.
+  const PetscInt n = kRodNodeDof * rods.NumNodes();
+  PetscCall(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 0, nullptr, &jacobian_));
   PetscCall(VecDuplicate(Y, &local_rate_));
   PetscCall(TSSetIFunction(ts, nullptr, IFunction, this));
   PetscCall(TSSetIJacobian(ts, jacobian_, jacobian_, IJacobian, this));
@@ -205,50 +199,30 @@ void ImplicitSplit::AddOwnNearField(std::vector<Eigen::Vector3d> &V) {
     V[k] += near_field_.Matrix(contact_X_[k] - contact_X_[l]) * own_f_[l];
 }
 
-PetscErrorCode ImplicitSplit::AddOwnNearFieldJacobian(Mat J, Mat B) {
+// The rows of X_k of the Jacobian of V_k += M_nf(X_k - X_l) f_l, subtracted. The rate of a node
+// that is not a motor node is f (1/(zeta_t ds) + m_t) (LocalDragRates), so J's rows of X_l are
+// that factor times d f_l / d Y.
+PetscErrorCode ImplicitSplit::AddOwnNearFieldRows(Mat J, int k, int l) {
   PetscFunctionBeginUser;
-  // The rate of a node that is not a motor node is f (1/(zeta_t ds) + m_t) (LocalDragRates),
-  // so J's rows of X_l are that factor times d f_l / d Y.
-  GatherOwnLoads();
-  // The columns of the rows of X_l, and d f_l / d Y on them (dfdy[i]: column all[i]).
-  std::vector<PetscInt> all;
-  std::vector<Eigen::Vector3d> dfdy;
-  std::vector<PetscScalar> vals;
-  for (const auto &[k, l] : own_pairs_) {
-    if (rods_->IsMotorNode(k)) continue;
-    const double factor = 1 / (drag_.zeta_t * rods_->rods[rods_->RodOf(l)].ds) + drag_.mobility_t;
-    const Eigen::Vector3d dX = contact_X_[k] - contact_X_[l];
-    const Eigen::Matrix3d M = near_field_.Matrix(dX) / factor;
-    all.clear(), dfdy.clear();
-    for (int c = 0; c < 3; ++c) {
-      PetscInt ncols;
-      const PetscInt *cj;
-      const PetscScalar *vj;
-      const PetscInt row = kRodNodeDof * l + c;
-      PetscCall(MatGetRow(J, row, &ncols, &cj, &vj));
-      for (PetscInt i = 0; i < ncols; ++i) {
-        const auto at = std::find(all.begin(), all.end(), cj[i]) - all.begin();
-        if (at == (long)all.size()) all.push_back(cj[i]), dfdy.push_back(Eigen::Vector3d::Zero());
-        dfdy[at][c] = vj[i];
-      }
-      PetscCall(MatRestoreRow(J, row, &ncols, &cj, &vj));
-    }
-    for (int c = 0; c < 3; ++c) {
-      const PetscInt row = kRodNodeDof * k + c;
-      vals.resize(all.size());
-      for (size_t i = 0; i < all.size(); ++i) vals[i] = -M.row(c).dot(dfdy[i]);
-      PetscCall(
-          MatSetValues(B, 1, &row, (PetscInt)all.size(), all.data(), vals.data(), ADD_VALUES));
-    }
-    // The near field's own dependence on X_k - X_l.
-    const Eigen::Matrix<PetscScalar, 3, 3, Eigen::RowMajor> D = -near_field_.Derivative(dX,
-                                                                                        own_f_[l]),
-                                                            minus = -D;
-    PetscInt rows[3], ck[3], cl[3];
-    for (int c = 0; c < 3; ++c) rows[c] = ck[c] = kRodNodeDof * k + c, cl[c] = kRodNodeDof * l + c;
-    PetscCall(MatSetValues(B, 3, rows, 3, ck, D.data(), ADD_VALUES));
-    PetscCall(MatSetValues(B, 3, rows, 3, cl, minus.data(), ADD_VALUES));
+  const double factor = 1 / (drag_.zeta_t * rods_->rods[rods_->RodOf(l)].ds) + drag_.mobility_t;
+  const Eigen::Vector3d dX = contact_X_[k] - contact_X_[l];
+  const Eigen::Matrix3d M = near_field_.Matrix(dX) / factor;
+  for (int e = 0; e < 3; ++e) {
+    PetscInt ncols;
+    const PetscInt *cj;
+    const PetscScalar *vj;
+    PetscCall(MatGetRow(J, kRodNodeDof * l + e, &ncols, &cj, &vj));
+    for (PetscInt i = 0; i < ncols; ++i)
+      for (int c = 0; c < 3; ++c) jacobian_rows_.Add(c, cj[i], -M(c, e) * vj[i]);
+    PetscCall(MatRestoreRow(J, kRodNodeDof * l + e, &ncols, &cj, &vj));
   }
+  // The near field's own dependence on X_k - X_l.
+  const Eigen::Matrix3d D = near_field_.Derivative(dX, own_f_[l]);
+  for (int c = 0; c < 3; ++c)
+    for (int d = 0; d < 3; ++d) {
+      jacobian_rows_.Add(c, kRodNodeDof * k + d, -D(c, d));
+      jacobian_rows_.Add(c, kRodNodeDof * l + d, D(c, d));
+    }
   PetscFunctionReturn(0);
 }
 
@@ -267,29 +241,13 @@ PetscErrorCode ImplicitSplit::IJacobian(TS ts, PetscReal t, Vec Y, Vec, PetscRea
   PetscFunctionBeginUser;
   Mat J = split->drag_problem_.J;
   PetscCall(LocalDragComputeJacobian(split->drag_problem_, t, Y, J));
-  // B = shift I - J, on an empty pattern.
-  PetscCall(MatResetPreallocation(B));
-  PetscInt n;
-  PetscCall(MatGetSize(J, &n, nullptr));
-  std::vector<PetscScalar> &row = split->jacobian_row_;
-  for (PetscInt i = 0; i < n; ++i) {
-    PetscInt ncols;
-    const PetscInt *cols;
-    const PetscScalar *vals;
-    PetscCall(MatGetRow(J, i, &ncols, &cols, &vals));
-    row.resize(ncols);
-    for (PetscInt j = 0; j < ncols; ++j) row[j] = (cols[j] == i ? shift : 0) - vals[j];
-    PetscCall(MatSetValues(B, 1, &i, ncols, cols, row.data(), ADD_VALUES));
-    PetscCall(MatRestoreRow(J, i, &ncols, &cols, &vals));
-  }
-  if (split->coupling_) PetscCall(split->AddCrossRodJacobian(ts, t, Y, B));
+  split->blocks_.clear(), split->own_pairs_.clear();
+  if (split->coupling_) PetscCall(split->CrossRodBlocks(ts, t, Y));
+  // AddNearFieldBlocks left the loads at Y in local_loads_ and its nodes in contact_X_.
   if (split->coupling_ && split->near_field_.radius > 0 &&
-      split->params_.contact_mobility == CONTACT_MOBILITY_NEAR_FIELD_ALL) {
-    // AddNearFieldJacobian left the loads at Y in local_loads_ and its nodes in contact_X_.
-    PetscCall(split->AddOwnNearFieldJacobian(J, B));
-  }
-  PetscCall(MatAssemblyBegin(B, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatAssemblyEnd(B, MAT_FINAL_ASSEMBLY));
+      split->params_.contact_mobility == CONTACT_MOBILITY_NEAR_FIELD_ALL)
+    split->GatherOwnLoads();
+  PetscCall(split->AssembleJacobian(shift, J, B));
   if (A != B) {
     PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
@@ -297,10 +255,43 @@ PetscErrorCode ImplicitSplit::IJacobian(TS ts, PetscReal t, Vec Y, Vec, PetscRea
   PetscFunctionReturn(0);
 }
 
-// B -= d L_X/d X of the loads between rods: the slip mobility of the row's node (loads between
-// rods move by the slip alone) times d f_k/d X_l, and times the self block
-// d f_k/d X_k = -d f_k/d X_l of each pair (RepulsionJacobian); then their near field.
-PetscErrorCode ImplicitSplit::AddCrossRodJacobian(TS ts, PetscReal t, Vec Y, Mat B) {
+PetscErrorCode ImplicitSplit::AssembleJacobian(PetscReal shift, Mat J, Mat B) {
+  PetscFunctionBeginUser;
+  const auto by_row = [](const CrossRodBlock &a, const CrossRodBlock &b) { return a.k < b.k; };
+  std::stable_sort(blocks_.begin(), blocks_.end(), by_row);
+  std::stable_sort(own_pairs_.begin(), own_pairs_.end(),
+                   [](const auto &a, const auto &b) { return a.first < b.first; });
+  const PetscInt nodes = rods_->NumNodes();
+  jacobian_rows_.Begin(nodes);
+  size_t b = 0, p = 0;
+  for (PetscInt k = 0; k < nodes; ++k) {
+    jacobian_rows_.StartNode(k);
+    for (int c = 0; c < kRodNodeDof; ++c) {
+      const PetscInt row = kRodNodeDof * k + c;
+      PetscInt ncols;
+      const PetscInt *cols;
+      const PetscScalar *vals;
+      jacobian_rows_.Add(c, row, shift);
+      PetscCall(MatGetRow(J, row, &ncols, &cols, &vals));
+      for (PetscInt j = 0; j < ncols; ++j) jacobian_rows_.Add(c, cols[j], -vals[j]);
+      PetscCall(MatRestoreRow(J, row, &ncols, &cols, &vals));
+    }
+    for (; b < blocks_.size() && blocks_[b].k == k; ++b)
+      for (int c = 0; c < 3; ++c)
+        for (int d = 0; d < 3; ++d)
+          jacobian_rows_.Add(c, kRodNodeDof * blocks_[b].l + d, blocks_[b].dfdx(c, d));
+    for (; p < own_pairs_.size() && own_pairs_[p].first == k; ++p)
+      if (!rods_->IsMotorNode(k)) PetscCall(AddOwnNearFieldRows(J, k, own_pairs_[p].second));
+    jacobian_rows_.EndNode();
+  }
+  PetscCall(jacobian_rows_.SetInto(B));
+  PetscFunctionReturn(0);
+}
+
+// blocks_ of the loads between rods: the slip mobility of the row's node (loads between rods
+// move by the slip alone) times d f_k/d X_l, and times the self block d f_k/d X_k = -d f_k/d X_l
+// of each pair (RepulsionJacobian); then their near field.
+PetscErrorCode ImplicitSplit::CrossRodBlocks(TS ts, PetscReal t, Vec Y) {
   const RodSet &rods = *rods_;
   PetscFunctionBeginUser;
   PetscCall(RodStateGetNodes(rods, Y, local_nodes_));
@@ -316,21 +307,16 @@ PetscErrorCode ImplicitSplit::AddCrossRodJacobian(TS ts, PetscReal t, Vec Y, Mat
   for (const CrossRodBlock &b : cross_blocks_) {
     if (rods.IsMotorNode(b.k)) continue; // a motor node does not move
     const PetscReal mobility = 1 / (drag_.zeta_t * rods.rods[rods.RodOf(b.k)].ds);
-    const Eigen::Matrix<PetscScalar, 3, 3, Eigen::RowMajor> value = -mobility * b.dfdx,
-                                                            self = -value;
-    PetscInt rows[3], cols[3];
-    for (int c = 0; c < 3; ++c) rows[c] = kRodNodeDof * b.k + c, cols[c] = kRodNodeDof * b.l + c;
-    PetscCall(MatSetValues(B, 3, rows, 3, cols, value.data(), ADD_VALUES));
-    PetscCall(MatSetValues(B, 3, rows, 3, rows, self.data(), ADD_VALUES));
+    blocks_.push_back({b.k, b.l, -mobility * b.dfdx});
+    blocks_.push_back({b.k, b.k, mobility * b.dfdx});
   }
-  if (near_field_.radius > 0) PetscCall(AddNearFieldJacobian(t, B));
+  if (near_field_.radius > 0) AddNearFieldBlocks(t);
   PetscFunctionReturn(0);
 }
 
-// B -= d V/d X of the near-field velocity of Rate at the nodes in local_nodes_, from the
+// blocks_ of -d V/d X of the near-field velocity of Rate at the nodes in local_nodes_, from the
 // repulsion's blocks in cross_blocks_; the motor nodes do not move.
-PetscErrorCode ImplicitSplit::AddNearFieldJacobian(PetscReal t, Mat B) {
-  PetscFunctionBeginUser;
+void ImplicitSplit::AddNearFieldBlocks(PetscReal t) {
   coupling_->LawLoads(t, local_nodes_, local_loads_, between_loads_);
   FlattenContact();
   const bool spread_motor = coupling_->Params().motor_reaction == MOTOR_REACTION_SPREAD;
@@ -338,12 +324,52 @@ PetscErrorCode ImplicitSplit::AddNearFieldJacobian(PetscReal t, Mat B) {
   for (const CrossRodBlock &b : cross_blocks_)
     if (spread_motor || !rods_->IsMotorNode(b.k)) near_sources_.push_back(b);
   NearFieldJacobian(near_field_, contact_X_, contact_f_, near_sources_, near_blocks_);
-  for (const CrossRodBlock &b : near_blocks_) {
-    if (rods_->IsMotorNode(b.k)) continue;
-    const Eigen::Matrix<PetscScalar, 3, 3, Eigen::RowMajor> value = -b.dfdx;
-    PetscInt rows[3], cols[3];
-    for (int c = 0; c < 3; ++c) rows[c] = kRodNodeDof * b.k + c, cols[c] = kRodNodeDof * b.l + c;
-    PetscCall(MatSetValues(B, 3, rows, 3, cols, value.data(), ADD_VALUES));
+  for (const CrossRodBlock &b : near_blocks_)
+    if (!rods_->IsMotorNode(b.k)) blocks_.push_back({b.k, b.l, -b.dfdx});
+}
+
+void NodeRows::Begin(PetscInt nodes) {
+  const PetscInt n = kRodNodeDof * nodes;
+  if (n != n_) {
+    n_ = n;
+    sum_.assign((size_t)kRodNodeDof * n, 0);
+    mark_.assign((size_t)kRodNodeDof * n, 0);
+    node_mark_.assign(nodes, 0);
+    stamp_ = 0;
+  }
+  node_ = -1;
+  row_start_.assign(1, 0);
+  cols_.clear(), vals_.clear();
+}
+
+void NodeRows::StartNode(PetscInt k) {
+  node_ = k, ++stamp_;
+  touched_.clear();
+}
+
+void NodeRows::EndNode() {
+  std::sort(touched_.begin(), touched_.end());
+  for (int c = 0; c < kRodNodeDof; ++c) {
+    for (PetscInt m : touched_)
+      for (PetscInt col = kRodNodeDof * m; col < kRodNodeDof * (m + 1); ++col) {
+        const size_t slot = (size_t)c * n_ + col;
+        if (mark_[slot] == stamp_) cols_.push_back(col), vals_.push_back(sum_[slot]);
+      }
+    row_start_.push_back((PetscInt)cols_.size());
+  }
+}
+
+PetscErrorCode NodeRows::SetInto(Mat B) {
+  PetscFunctionBeginUser;
+  if (row_start_ == last_row_start_ && cols_ == last_cols_) {
+    // B's arrays are these rows' (MatSeqAIJSetPreallocationCSR below set them).
+    PetscScalar *a;
+    PetscCall(MatSeqAIJGetArrayWrite(B, &a));
+    std::copy(vals_.begin(), vals_.end(), a);
+    PetscCall(MatSeqAIJRestoreArrayWrite(B, &a));
+  } else {
+    PetscCall(MatSeqAIJSetPreallocationCSR(B, row_start_.data(), cols_.data(), vals_.data()));
+    last_row_start_.swap(row_start_), last_cols_.swap(cols_);
   }
   PetscFunctionReturn(0);
 }

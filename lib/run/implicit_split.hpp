@@ -39,6 +39,39 @@ struct SplitParams {
 // Reads -ib_local_mobility_scale (> 0) and -ib_contact_mobility.
 PetscErrorCode SplitParamsFromOptions(MPI_Comm comm, SplitParams &params);
 
+// A matrix assembled a node's rows at a time: each row's entries are summed in a dense
+// accumulator and set once, in column order. (MatSetValues into a row that grows moves the
+// row's tail for each new entry, and in a bundle a position row holds ~100 entries: the
+// stencils of the other rod's nodes nearby.) The matrix keeps its pattern when the rows give
+// the same one again, so that LU reuses its symbolic factorization; pattern and values depend
+// on the rows alone.
+class NodeRows {
+public:
+  void Begin(PetscInt nodes);
+  void StartNode(PetscInt k);
+  // Adds v at (kRodNodeDof k + c, col) of the node k started.
+  void Add(int c, PetscInt col, PetscScalar v) {
+    const size_t slot = (size_t)c * n_ + col;
+    if (mark_[slot] == stamp_) {
+      sum_[slot] += v;
+      return;
+    }
+    mark_[slot] = stamp_, sum_[slot] = v;
+    const PetscInt m = col / kRodNodeDof;
+    if (node_mark_[m] != stamp_) node_mark_[m] = stamp_, touched_.push_back(m);
+  }
+  void EndNode();
+  // B holds the rows added since Begin, assembled.
+  PetscErrorCode SetInto(Mat B);
+
+private:
+  PetscInt n_ = 0, node_ = 0;
+  long stamp_ = 0;
+  std::vector<PetscScalar> sum_, vals_;
+  std::vector<long> mark_, node_mark_;
+  std::vector<PetscInt> touched_, row_start_, cols_, last_row_start_, last_cols_;
+};
+
 class ImplicitSplit {
 public:
   // Sets the IFunction and IJacobian of ts. With a coupling, L is built from its slip drags and
@@ -61,8 +94,9 @@ private:
   PetscErrorCode LocalRate(PetscReal t, Vec Y, Vec L, bool between);
   // L(t, Y) with the near field of the loads between rods.
   PetscErrorCode Rate(PetscReal t, Vec Y, Vec L);
-  PetscErrorCode AddCrossRodJacobian(TS ts, PetscReal t, Vec Y, Mat B);
-  PetscErrorCode AddNearFieldJacobian(PetscReal t, Mat B);
+  // blocks_: the 3 x 3 blocks of -dL_X/dX of the loads between rods (with the coupling only).
+  PetscErrorCode CrossRodBlocks(TS ts, PetscReal t, Vec Y);
+  void AddNearFieldBlocks(PetscReal t);
   // Under CONTACT_MOBILITY_NEAR_FIELD_ALL: the pairs (k, l) of nodes of different rods within
   // the near field's reach, l not a motor node, in own_pairs_; V_k += M_nf(X_k - X_l) f_l of
   // the rods' own loads f (local_loads_) for each, and B -= its Jacobian, d f_l / d Y taken
@@ -70,7 +104,9 @@ private:
   void FindOwnPairs();
   void GatherOwnLoads(); // own_f_ from local_loads_, and FindOwnPairs
   void AddOwnNearField(std::vector<Eigen::Vector3d> &V);
-  PetscErrorCode AddOwnNearFieldJacobian(Mat J, Mat B);
+  PetscErrorCode AddOwnNearFieldRows(Mat J, int k, int l);
+  // B = shift I - J + blocks_ - the Jacobian of the own pairs' near field.
+  PetscErrorCode AssembleJacobian(PetscReal shift, Mat J, Mat B);
   void FlattenContact();
 
   const RodSet *rods_ = nullptr;
@@ -80,7 +116,8 @@ private:
   LocalDragProblem drag_problem_; // the Jacobian of L within each rod
   Mat jacobian_ = nullptr;        // shift I - dL/dY, with the blocks between rods
   Vec local_rate_ = nullptr;      // L(t, Y), scratch
-  std::vector<PetscScalar> jacobian_row_;
+  NodeRows jacobian_rows_;
+  std::vector<CrossRodBlock> blocks_;
   std::vector<RodNodes> local_nodes_;
   std::vector<RodLoads> local_loads_, between_loads_;
   std::vector<CrossRodBlock> cross_blocks_;
