@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <set>
 
 using namespace flagella;
 using Eigen::Vector3d;
@@ -94,6 +95,27 @@ TEST(Repulsion, PushesApartWithinRangeOnly) {
   EXPECT_NEAR(f[0].x(), -magnitude, 1e-14);
   EXPECT_NEAR(f[1].x(), magnitude, 1e-14);
   EXPECT_EQ(f[2].norm(), 0.0);
+}
+
+// The cell list finds every pair of nodes of different rods within R once, and no other, also
+// with nodes on cell faces and coincident nodes, and where R is not a divisor of the box.
+TEST(Repulsion, CellListFindsThePairsOfADirectSearch) {
+  auto [X, rod, ds] = RandomNodes(5, 300, 3, 0.5, 0.4);
+  const double R = 0.07;
+  for (int k = 0; k < 20; ++k) X[k][0] = R * (k % 5); // on cell faces
+  X[21] = X[20], X[22] = X[20];                       // coincident, rods 0, 1 and 2
+  std::set<std::pair<int, int>> direct, found;
+  for (int k = 0; k < (int)X.size(); ++k)
+    for (int l = k + 1; l < (int)X.size(); ++l)
+      if (rod[k] != rod[l] && (X[k] - X[l]).norm() < R) direct.insert({k, l});
+  ForEachNodePairWithin(X, rod, R, [&](int k, int l, const Vector3d &r, double d) {
+    EXPECT_TRUE(found.insert({k, l}).second) << k << ", " << l << " twice";
+    EXPECT_LT(k, l);
+    EXPECT_NEAR((X[k] - X[l] - r).norm(), 0, 1e-15);
+    EXPECT_NEAR(d, r.norm(), 1e-15);
+  });
+  EXPECT_GT(direct.size(), 100u);
+  EXPECT_EQ(found, direct);
 }
 
 // Eq. 28 about carried forces (CONTACT_CONSTRAINT): every pair's force max(0, lambda +

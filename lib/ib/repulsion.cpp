@@ -3,60 +3,34 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
-#include <unordered_map>
 
 namespace flagella {
 
 namespace {
 
-std::int64_t CellKey(long i, long j, long k) {
-  // 21 bits per direction: positions within +-1e6 cells of the origin.
-  const std::int64_t off = 1 << 20;
-  return ((i + off) << 42) | ((j + off) << 21) | (k + off);
-}
-
 // Calls visit(k, l, r = X_k - X_l, d = |r|, c = c_r times the mean spacing) for every pair
-// of nodes k < l of different rods with 0 < d < D (times reach, the larger with carried forces:
-// their pairs interact out to D (1 + lambda / c)).
+// of nodes k < l of different rods with 0 < d < D times reach, and for every pair beyond that
+// whose carried force acts that far (out to D (1 + lambda / c)).
 template <typename Visit>
 long ForEachPair(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
                  const std::vector<int> &rod, const std::vector<double> &ds, Visit visit,
                  double reach = 1, const CarriedForces *carried = nullptr) {
-  if (carried) {
-    const double c_min = params.stiffness * *std::min_element(ds.begin(), ds.end());
-    for (const auto &pair : *carried)
-      reach = std::max(reach, c_min > 0 ? 1 + pair.second / c_min : HUGE_VAL);
-    reach = std::min(reach, 1e6); // a spring of c_r = 0 carries no force anyway
-  }
-  const double D = reach * params.distance;
-  std::unordered_map<std::int64_t, std::vector<int>> cells;
-  auto cell_of = [D](const Eigen::Vector3d &x) {
-    return Eigen::Vector3i((int)std::floor(x[0] / D), (int)std::floor(x[1] / D),
-                           (int)std::floor(x[2] / D));
-  };
-  for (int k = 0; k < (int)X.size(); ++k) {
-    const Eigen::Vector3i c = cell_of(X[k]);
-    cells[CellKey(c[0], c[1], c[2])].push_back(k);
-  }
+  const double D = params.distance, R = reach * D;
   long pairs = 0;
-  for (int k = 0; k < (int)X.size(); ++k) {
-    const Eigen::Vector3i c = cell_of(X[k]);
-    for (int dk = -1; dk <= 1; ++dk)
-      for (int dj = -1; dj <= 1; ++dj)
-        for (int di = -1; di <= 1; ++di) {
-          const auto it = cells.find(CellKey(c[0] + di, c[1] + dj, c[2] + dk));
-          if (it == cells.end()) continue;
-          for (int l : it->second) {
-            if (l <= k || rod[l] == rod[k]) continue;
-            const Eigen::Vector3d r = X[k] - X[l];
-            const double d = r.norm();
-            if (d >= D || d == 0) continue;
-            visit(k, l, r, d, 0.5 * (ds[k] + ds[l]) * params.stiffness);
-            ++pairs;
-          }
-        }
-  }
+  const auto call = [&](int k, int l, const Eigen::Vector3d &r, double d) {
+    if (d == 0) return;
+    visit(k, l, r, d, 0.5 * (ds[k] + ds[l]) * params.stiffness);
+    ++pairs;
+  };
+  ForEachNodePairWithin(X, rod, R, call);
+  if (carried)
+    for (const auto &[pair, lambda] : *carried) {
+      const auto [k, l] = pair;
+      const Eigen::Vector3d r = X[k] - X[l];
+      const double d = r.norm(), c = 0.5 * (ds[k] + ds[l]) * params.stiffness;
+      // c = 0: the force stays lambda at any distance.
+      if (d >= R && (c == 0 || d < D * (1 + lambda / c))) call(k, l, r, d);
+    }
   return pairs;
 }
 

@@ -12,6 +12,9 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <map>
 #include <utility>
 #include <vector>
@@ -38,9 +41,44 @@ struct RepulsionParams {
 // stays pressed moves to d = D.
 using CarriedForces = std::map<std::pair<int, int>, double>;
 
+// Calls visit(k, l, r = X_k - X_l, d = |r|) for every pair of nodes k < l of different rods
+// (rod[k] is the rod of node k) with d < R, by a cell list of edge R: the cost is linear in the
+// number of nodes while each node has a bounded number of others within R. The order of the
+// calls depends on X alone.
+template <typename Visit>
+void ForEachNodePairWithin(const std::vector<Eigen::Vector3d> &X, const std::vector<int> &rod,
+                           double R, Visit visit) {
+  // 21 bits per direction: positions within +-1e6 cells of the origin.
+  const auto key = [](const Eigen::Vector3i &c) {
+    const std::int64_t off = 1 << 20;
+    return ((c[0] + off) << 42) | ((c[1] + off) << 21) | (c[2] + off);
+  };
+  std::vector<Eigen::Vector3i> cell(X.size());
+  std::vector<std::pair<std::int64_t, int>> sorted(X.size()); // (cell key, node)
+  for (size_t k = 0; k < X.size(); ++k) {
+    cell[k] = (X[k] / R).array().floor().cast<int>();
+    sorted[k] = {key(cell[k]), (int)k};
+  }
+  std::sort(sorted.begin(), sorted.end());
+  for (int k = 0; k < (int)X.size(); ++k)
+    for (int dk = -1; dk <= 1; ++dk)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          const std::int64_t c = key(cell[k] + Eigen::Vector3i(di, dj, dk));
+          for (auto it = std::lower_bound(sorted.begin(), sorted.end(), std::make_pair(c, -1));
+               it != sorted.end() && it->first == c; ++it) {
+            const int l = it->second;
+            if (l <= k || rod[l] == rod[k]) continue;
+            const Eigen::Vector3d r = X[k] - X[l];
+            const double d2 = r.squaredNorm();
+            if (d2 < R * R) visit(k, l, r, std::sqrt(d2));
+          }
+        }
+}
+
 // Adds the repulsion point forces to f (one entry per node). rod[k] is the rod of node k,
-// ds[k] its Lagrangian spacing. Uses a cell list of cell edge D, so the cost is linear in
-// the number of nodes for well-separated rods. Returns the number of interacting pairs.
+// ds[k] its Lagrangian spacing. Uses a cell list of edge D (ForEachNodePairWithin), and visits
+// the pairs that carry a force beyond D directly. Returns the number of interacting pairs.
 long AddRepulsion(const RepulsionParams &params, const std::vector<Eigen::Vector3d> &X,
                   const std::vector<int> &rod, const std::vector<double> &ds,
                   std::vector<Eigen::Vector3d> &f, const CarriedForces *carried = nullptr);

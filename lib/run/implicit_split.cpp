@@ -174,15 +174,13 @@ void ImplicitSplit::FlattenContact() {
 
 void ImplicitSplit::FindOwnPairs() {
   own_pairs_.clear();
-  const double R2 = near_field_.radius * near_field_.radius;
-  const std::vector<PetscInt> &offset = rods_->offset;
-  for (size_t a = 0; a + 1 < offset.size(); ++a)
-    for (size_t b = 0; b + 1 < offset.size(); ++b)
-      if (a != b)
-        for (PetscInt k = offset[a]; k < offset[a + 1]; ++k)
-          for (PetscInt l = offset[b] + 1; l < offset[b + 1]; ++l) // not the motor node
-            if ((contact_X_[k] - contact_X_[l]).squaredNorm() < R2)
-              own_pairs_.push_back({(int)k, (int)l});
+  node_rod_.resize(contact_X_.size());
+  for (size_t k = 0; k < contact_X_.size(); ++k) node_rod_[k] = (int)rods_->RodOf((PetscInt)k);
+  ForEachNodePairWithin(contact_X_, node_rod_, near_field_.radius,
+                        [&](int k, int l, const Eigen::Vector3d &, double) {
+                          if (!rods_->IsMotorNode(l)) own_pairs_.push_back({k, l});
+                          if (!rods_->IsMotorNode(k)) own_pairs_.push_back({l, k});
+                        });
 }
 
 // Needs contact_X_ (FlattenContact) and local_loads_.

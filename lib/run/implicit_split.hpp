@@ -98,8 +98,8 @@ private:
   PetscErrorCode CrossRodBlocks(TS ts, PetscReal t, Vec Y);
   void AddNearFieldBlocks(PetscReal t);
   // Under CONTACT_MOBILITY_NEAR_FIELD_ALL: the pairs (k, l) of nodes of different rods within
-  // the near field's reach, l not a motor node, in own_pairs_; V_k += M_nf(X_k - X_l) f_l of
-  // the rods' own loads f (local_loads_) for each, and B -= its Jacobian, d f_l / d Y taken
+  // the near field's reach (a cell list), l not a motor node, in own_pairs_; V_k += M_nf(X_k - X_l)
+  // f_l of the rods' own loads f (local_loads_) for each, and B -= its Jacobian, d f_l / d Y taken
   // from the rows of l in J, the coloring's Jacobian of the local rate.
   void FindOwnPairs();
   void GatherOwnLoads(); // own_f_ from local_loads_, and FindOwnPairs
@@ -126,6 +126,7 @@ private:
   std::vector<Eigen::Vector3d> contact_X_, contact_f_, contact_V_, node_velocity_;
   std::vector<CrossRodBlock> near_sources_, near_blocks_;
   std::vector<std::pair<int, int>> own_pairs_;
+  std::vector<int> node_rod_;
   std::vector<Eigen::Vector3d> own_f_;
 };
 
