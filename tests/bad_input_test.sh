@@ -140,6 +140,24 @@ check "the checkpoint's -fluid_model is stokes, the options give navier_stokes" 
 check "the checkpoint is at t = 4e-06 s, and -ts_max_time 4e-06 s is not later" \
   -ts_max_time 4e-6 -restart "$checkpoint"
 
+# A checkpoint of two rods pressed together whose carried contact forces name a pair that is
+# not one: a node with itself, or a node beyond the rods.
+pair="-rods 2 -rod0_motor_position 5,5,2 -rod1_motor_position 5.2,5,2 -allow_initial_contact
+  -ib_repulsion_distance 0.25 -ib_repulsion_stiffness 1 -ib_contact_treatment constraint
+  -ts_type rosw -ts_dt 1e-5 -max_strain 0.2"
+"$flagella" $base $pair -ts_max_steps 2 -checkpoint_interval 2e-5 -output_dir "$work/pair" \
+  >/dev/null 2>&1
+pair_checkpoint=$(ls "$work"/pair/checkpoint_*.h5 2>/dev/null | tail -1)
+for bad in "1,1" "1,999"; do
+  cp "$pair_checkpoint" "$work/pair_$bad.h5"
+  /usr/bin/python3 -c "
+import sys, h5py
+with h5py.File(sys.argv[1], 'r+') as f:
+    f['contact_forces'][0:2] = [float(x) for x in sys.argv[2].split(',')]
+" "$work/pair_$bad.h5" "$bad"
+  check "/contact_forces row 0 (${bad%,*}., ${bad#*,}., " $pair -restart "$work/pair_$bad.h5"
+done
+
 # Runs that stop themselves (exit 2, a message, a checkpoint of the last good state).
 stops() { # expected-fragment arguments...
   local fragment=$1
@@ -184,4 +202,5 @@ accepts "flagella: warning: rod 0 is coarse: 6 nodes (ds = 1.2 um), fewer than 3
 
 echo "$((cases - failures)) passed, $failures failed"
 [ -n "$checkpoint" ] || { echo "FAIL: no checkpoint to restart from"; exit 1; }
+[ -n "$pair_checkpoint" ] || { echo "FAIL: no checkpoint of two rods to restart from"; exit 1; }
 [ $failures -eq 0 ]

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <set>
 
@@ -104,6 +105,9 @@ TEST(Repulsion, CellListFindsThePairsOfADirectSearch) {
   const double R = 0.07;
   for (int k = 0; k < 20; ++k) X[k][0] = R * (k % 5); // on cell faces
   X[21] = X[20], X[22] = X[20];                       // coincident, rods 0, 1 and 2
+  // Beyond the cell keys' range (clamped to the last cell) and not finite (paired with none).
+  X[30] = Vector3d(3e6 * R, -5e6 * R, 0.1), X[31] = X[30] + Vector3d(0.5 * R, 0, 0);
+  X[32] = Vector3d(std::nan(""), 0.1, 0.1);
   std::set<std::pair<int, int>> direct, found;
   for (int k = 0; k < (int)X.size(); ++k)
     for (int l = k + 1; l < (int)X.size(); ++l)
@@ -115,6 +119,7 @@ TEST(Repulsion, CellListFindsThePairsOfADirectSearch) {
     EXPECT_NEAR(d, r.norm(), 1e-15);
   });
   EXPECT_GT(direct.size(), 100u);
+  EXPECT_EQ(direct.count({30, 31}), 1u);
   EXPECT_EQ(found, direct);
 }
 

@@ -27,9 +27,11 @@ long ForEachPair(const RepulsionParams &params, const std::vector<Eigen::Vector3
     for (const auto &[pair, lambda] : *carried) {
       const auto [k, l] = pair;
       const Eigen::Vector3d r = X[k] - X[l];
-      const double d = r.norm(), c = 0.5 * (ds[k] + ds[l]) * params.stiffness;
-      // c = 0: the force stays lambda at any distance.
-      if (d >= R && (c == 0 || d < D * (1 + lambda / c))) call(k, l, r, d);
+      const double d2 = r.squaredNorm(), d = std::sqrt(d2),
+                   c = 0.5 * (ds[k] + ds[l]) * params.stiffness;
+      // Beyond the cell list's reach by its own test; c = 0: the force stays lambda at any
+      // distance.
+      if (d2 >= R * R && (c == 0 || d < D * (1 + lambda / c))) call(k, l, r, d);
     }
   return pairs;
 }

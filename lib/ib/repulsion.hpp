@@ -48,15 +48,20 @@ using CarriedForces = std::map<std::pair<int, int>, double>;
 template <typename Visit>
 void ForEachNodePairWithin(const std::vector<Eigen::Vector3d> &X, const std::vector<int> &rod,
                            double R, Visit visit) {
-  // 21 bits per direction: positions within +-1e6 cells of the origin.
+  // 21 bits per direction. Cells beyond +-(2^20 - 2) of the origin (and non-finite positions)
+  // are clamped to the last one, which costs time, not pairs: the distance decides.
+  constexpr int last = (1 << 20) - 2;
+  const auto index = [](double x) {
+    return x > -last ? (x < last ? (int)std::floor(x) : last) : -last;
+  };
   const auto key = [](const Eigen::Vector3i &c) {
-    const std::int64_t off = 1 << 20;
+    const std::int64_t off = 1 << 20; // c + off in [1, 2^21)
     return ((c[0] + off) << 42) | ((c[1] + off) << 21) | (c[2] + off);
   };
   std::vector<Eigen::Vector3i> cell(X.size());
   std::vector<std::pair<std::int64_t, int>> sorted(X.size()); // (cell key, node)
   for (size_t k = 0; k < X.size(); ++k) {
-    cell[k] = (X[k] / R).array().floor().cast<int>();
+    cell[k] = Eigen::Vector3i(index(X[k][0] / R), index(X[k][1] / R), index(X[k][2] / R));
     sorted[k] = {key(cell[k]), (int)k};
   }
   std::sort(sorted.begin(), sorted.end());

@@ -358,15 +358,20 @@ void NodeRows::EndNode() {
 }
 
 PetscErrorCode NodeRows::SetInto(Mat B) {
+  PetscObjectState state;
   PetscFunctionBeginUser;
-  if (row_start_ == last_row_start_ && cols_ == last_cols_) {
+  PetscCall(MatGetNonzeroState(B, &state));
+  if (B == last_ && state == last_state_ && row_start_ == last_row_start_ && cols_ == last_cols_) {
     // B's arrays are these rows' (MatSeqAIJSetPreallocationCSR below set them).
     PetscScalar *a;
     PetscCall(MatSeqAIJGetArrayWrite(B, &a));
     std::copy(vals_.begin(), vals_.end(), a);
     PetscCall(MatSeqAIJRestoreArrayWrite(B, &a));
   } else {
+    last_ = nullptr; // until B holds the pattern
     PetscCall(MatSeqAIJSetPreallocationCSR(B, row_start_.data(), cols_.data(), vals_.data()));
+    PetscCall(MatGetNonzeroState(B, &last_state_));
+    last_ = B;
     last_row_start_.swap(row_start_), last_cols_.swap(cols_);
   }
   PetscFunctionReturn(0);

@@ -70,6 +70,8 @@ private:
   std::vector<PetscScalar> sum_, vals_;
   std::vector<long> mark_, node_mark_;
   std::vector<PetscInt> touched_, row_start_, cols_, last_row_start_, last_cols_;
+  Mat last_ = nullptr;              // the matrix the last pattern was set into
+  PetscObjectState last_state_ = 0; // and its nonzero state then
 };
 
 class ImplicitSplit {

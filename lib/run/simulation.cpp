@@ -872,9 +872,18 @@ PetscErrorCode Simulation::ReadCheckpoint(const std::string &path) {
   if (repulsion_law_ && repulsion_params_.treatment == CONTACT_CONSTRAINT) {
     CarriedForces &carried = repulsion_law_->Carried();
     carried.clear();
-    for (PetscInt i = 0; i < c.contact_pairs; ++i)
-      carried[{(int)c.contact_forces[3 * i], (int)c.contact_forces[3 * i + 1]}] =
-          c.contact_forces[3 * i + 2];
+    for (PetscInt i = 0; i < c.contact_pairs; ++i) {
+      const double k = c.contact_forces[3 * i], l = c.contact_forces[3 * i + 1],
+                   g = c.contact_forces[3 * i + 2];
+      PetscCheck(k >= 0 && k < l && l < rods_.NumNodes() && k == (int)k && l == (int)l &&
+                     rods_.RodOf((PetscInt)k) != rods_.RodOf((PetscInt)l) && g >= 0 &&
+                     std::isfinite(g),
+                 comm_, PETSC_ERR_FILE_UNEXPECTED,
+                 "-restart %s: /contact_forces row %d (%g, %g, %g) is not a pair of nodes of "
+                 "two rods with a force >= 0",
+                 path.c_str(), (int)i, k, l, g);
+      carried[{(int)k, (int)l}] = g;
+    }
   }
   // Checkpoints from before /motor_angle existed hold prescribed motors only.
   if (c.motor_angle.empty())
