@@ -54,6 +54,8 @@ PetscErrorCode ImplicitSplit::Setup(MPI_Comm comm, TS ts, const RodSet &rods, IB
   // assembles (NodeRows), so that it, and LU's round-off, depend on the state alone: a restart
   // continues bit for bit.
   const PetscInt n = kRodNodeDof * rods.NumNodes();
+  node_rod_.resize(rods.NumNodes());
+  for (PetscInt k = 0; k < rods.NumNodes(); ++k) node_rod_[k] = (int)rods.RodOf(k);
   PetscCall(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 0, nullptr, &jacobian_));
   PetscCall(VecDuplicate(Y, &local_rate_));
   PetscCall(TSSetIFunction(ts, nullptr, IFunction, this));
@@ -174,8 +176,6 @@ void ImplicitSplit::FlattenContact() {
 
 void ImplicitSplit::FindOwnPairs() {
   own_pairs_.clear();
-  node_rod_.resize(contact_X_.size());
-  for (size_t k = 0; k < contact_X_.size(); ++k) node_rod_[k] = (int)rods_->RodOf((PetscInt)k);
   ForEachNodePairWithin(contact_X_, node_rod_, near_field_.radius,
                         [&](int k, int l, const Eigen::Vector3d &, double) {
                           if (!rods_->IsMotorNode(l)) own_pairs_.push_back({k, l});
@@ -263,7 +263,7 @@ PetscErrorCode ImplicitSplit::AssembleJacobian(PetscReal shift, Mat J, Mat B) {
   jacobian_rows_.Begin(nodes);
   size_t b = 0, p = 0;
   for (PetscInt k = 0; k < nodes; ++k) {
-    jacobian_rows_.StartNode(k);
+    jacobian_rows_.StartNode();
     for (int c = 0; c < kRodNodeDof; ++c) {
       const PetscInt row = kRodNodeDof * k + c;
       PetscInt ncols;
@@ -335,13 +335,12 @@ void NodeRows::Begin(PetscInt nodes) {
     node_mark_.assign(nodes, 0);
     stamp_ = 0;
   }
-  node_ = -1;
   row_start_.assign(1, 0);
   cols_.clear(), vals_.clear();
 }
 
-void NodeRows::StartNode(PetscInt k) {
-  node_ = k, ++stamp_;
+void NodeRows::StartNode() {
+  ++stamp_;
   touched_.clear();
 }
 

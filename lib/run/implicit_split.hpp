@@ -48,7 +48,8 @@ PetscErrorCode SplitParamsFromOptions(MPI_Comm comm, SplitParams &params);
 class NodeRows {
 public:
   void Begin(PetscInt nodes);
-  void StartNode(PetscInt k);
+  // Starts the rows of the next node k (0, 1, ...).
+  void StartNode();
   // Adds v at (kRodNodeDof k + c, col) of the node k started.
   void Add(int c, PetscInt col, PetscScalar v) {
     const size_t slot = (size_t)c * n_ + col;
@@ -65,7 +66,7 @@ public:
   PetscErrorCode SetInto(Mat B);
 
 private:
-  PetscInt n_ = 0, node_ = 0;
+  PetscInt n_ = 0;
   long stamp_ = 0;
   std::vector<PetscScalar> sum_, vals_;
   std::vector<long> mark_, node_mark_;
@@ -128,7 +129,7 @@ private:
   std::vector<Eigen::Vector3d> contact_X_, contact_f_, contact_V_, node_velocity_;
   std::vector<CrossRodBlock> near_sources_, near_blocks_;
   std::vector<std::pair<int, int>> own_pairs_;
-  std::vector<int> node_rod_;
+  std::vector<int> node_rod_; // the rod of each node (Setup)
   std::vector<Eigen::Vector3d> own_f_;
 };
 
