@@ -44,6 +44,12 @@ VARIANTS = {
     "adapt_1e-4": ([], "adaptive 1e-4, the basic controller"),
     "fixed_2e-5": (["-ts_adapt_type", "none", "-ts_dt", "2e-5"], "fixed 2e-5 s"),
     "recommended": (["-options_file", "options/pair_stepping.opts"], "options/pair_stepping.opts"),
+    "contact_1e-4": (["-options_file", "options/pair_stepping.opts", "-contact_ts_rtol", "1e-4",
+                      "-contact_ts_atol", "1e-4"],
+                     "pair_stepping.opts with tolerances 1e-4 in contact too"),
+    "contact_1.5e-4": (["-options_file", "options/pair_stepping.opts", "-contact_ts_rtol",
+                        "1.5e-4", "-contact_ts_atol", "1.5e-4"],
+                       "pair_stepping.opts with tolerances 1.5e-4 in contact"),
     "spring": (SPRING, "spring: pair_stepping.opts with eq. 28's spring, near field of the "
                "repulsion only"),
     "dsp_2e-4": (SPRING + ["-ts_rtol", "2e-4", "-ts_atol", "2e-4"], "spring, tolerances 2e-4"),

@@ -1,15 +1,18 @@
 #!/usr/bin/python3
 """What a bundle costs against free flagella at the same grid, in wall time and in FFTW's transforms.
 
-From the archived states of --grid (64: the free flagellum runs/64/single_ccw at t = 0.1 s and
-the LL CCW-CCW bundle runs/64/pair_ll_ccw_ccw at 0.5 s; 96: the two free flagella
-runs/96/pair_ll_ccw_cw at 0.5 s and the bundle runs/96/pair_ll_ccw_ccw at 0.3 s), each run
-continues with its own options (the bundle also with --bundle-options, pair_stepping.opts by
-default) to t0 + 0.001 s and to t0 + 0.011 s, --reps times, one run at a time. The cost of
-0.01 s is the difference of the two wall times (flagella's own, in status.json), so that
-set-up and the first steps drop out (a first, untimed run plans FFTW). Right after, bench_stokes times FFTW's bare 3 + 3
-transforms of the grid (the reference outside our code), and each run's cost is also given
-in transform sets per simulated second. Prints a Markdown table. Time on a quiet machine.
+From the archived states of --grid (64: the two free flagella runs/64/pair_ll_ccw_cw at
+t = 0.5 s, one free flagellum runs/64/single_ccw at 0.1 s and the LL CCW-CCW bundle
+runs/64/pair_ll_ccw_ccw at 0.5 s; 96: the two free flagella runs/96/pair_ll_ccw_cw at 0.5 s
+and the bundle runs/96/pair_ll_ccw_ccw at 0.3 s), each run continues with its own options
+(the bundle also with --bundle-options, pair_stepping.opts by default, and the free pair once
+more with them) to t0 + 0.001 s and to t0 + 0.011 s, --reps times, one run at a time. The
+cost of 0.01 s is the difference of the two wall times (flagella's own, in status.json), so
+that set-up and the first steps drop out (a first, untimed run plans FFTW). Right after,
+bench_stokes times FFTW's bare 3 + 3 transforms of the grid (the reference outside our code),
+and each run's cost is also given in transform sets per simulated second. "vs free" is
+against the first row, the two free flagella with their own options. Prints a Markdown table.
+Time on a quiet machine.
 
     /usr/bin/python3 postprocess/contact_cost.py [--grid 64|96] [--reps 3] [--ranks 1]
         [--out out/contact_cost] [--bundle-options options/pair_stepping.opts]
@@ -24,12 +27,17 @@ import subprocess
 
 import flagella_run
 
-# grid: ((name, archived run, what it is), ...), free first
+# grid: ((name, archived run, what it is, whether --bundle-options follow), ...), free first
 RUNS = {
-    64: (("free", "postprocess/runs/64/single_ccw", "free flagellum"),
-         ("bundle", "postprocess/runs/64/pair_ll_ccw_ccw", "LL CCW-CCW bundle")),
-    96: (("free", "postprocess/runs/96/pair_ll_ccw_cw", "two free flagella (LL CCW-CW)"),
-         ("bundle", "postprocess/runs/96/pair_ll_ccw_ccw", "LL CCW-CCW bundle")),
+    64: (("free", "postprocess/runs/64/pair_ll_ccw_cw", "two free flagella (LL CCW-CW)", False),
+         ("free_pair_stepping", "postprocess/runs/64/pair_ll_ccw_cw",
+          "two free flagella, with the bundle's options", True),
+         ("single", "postprocess/runs/64/single_ccw", "one free flagellum", False),
+         ("bundle", "postprocess/runs/64/pair_ll_ccw_ccw", "LL CCW-CCW bundle", True)),
+    96: (("free", "postprocess/runs/96/pair_ll_ccw_cw", "two free flagella (LL CCW-CW)", False),
+         ("free_pair_stepping", "postprocess/runs/96/pair_ll_ccw_cw",
+          "two free flagella, with the bundle's options", True),
+         ("bundle", "postprocess/runs/96/pair_ll_ccw_ccw", "LL CCW-CCW bundle", True)),
 }
 
 
@@ -78,8 +86,8 @@ def main():
     # FFTW plans the grid in the first run (and stores its wisdom): that run is not timed.
     segment(args, "warm", RUNS[args.grid][0][1], [], 0.001, 0)
     rows = []
-    for name, run, what in RUNS[args.grid]:
-        extra = ["-options_file", args.bundle_options] if name == "bundle" else []
+    for name, run, what, bundle_options in RUNS[args.grid]:
+        extra = ["-options_file", args.bundle_options] if bundle_options else []
         steps, walls = None, []
         for rep in range(args.reps):
             s1, w1 = segment(args, name, run, extra, 0.001, rep)

@@ -33,6 +33,7 @@ struct Outcome {
   bool stopped = false;
   std::string reason;
   std::vector<RodNodes> nodes;
+  PetscInt steps = 0;
 };
 
 Outcome RunScene(const std::string &options) {
@@ -48,6 +49,7 @@ Outcome RunScene(const std::string &options) {
   out.stopped = sim.Stopped();
   out.reason = sim.StopReason();
   PETSC_EXPECT_OK(RodStateGetNodes(sim.Rods(), sim.State(), out.nodes));
+  PETSC_EXPECT_OK(TSGetStepNumber(sim.Stepper(), &out.steps));
   PETSC_EXPECT_OK(sim.Destroy());
   PETSC_EXPECT_OK(PetscOptionsClear(nullptr));
   std::filesystem::remove_all(dir);
@@ -327,6 +329,47 @@ TEST(RodsInContact, TheMultirateStepRunsPressedRodsAtTenTimesTheOldLimitWithoutP
   ASSERT_EQ(d.size(), 6u);
   EXPECT_GT(*std::min_element(d.begin(), d.end()), 0.99 * D);
   EXPECT_TRUE(PressedContactDistances(mri + "-ts_mri_jacobian_lag 2").empty());
+}
+
+TEST(RodsInContact, ContactTolerancesHoldForStepsThatStartInContactOnly) {
+  // Adaptive steps of the pressed rods (the constraint at c_r = 2, as above) over 4 ms: with
+  // -contact_ts_rtol/atol 4x -ts_rtol/atol they take fewer steps and still do not penetrate.
+  // Two flagella 3 um apart (D = 0.3125 um) never touch: the contact tolerances change no
+  // step of theirs, to the last bit.
+  const double D = 0.3125;
+  const std::string adaptive = "-ts_adapt_type dsp -ts_rtol 1e-6 -ts_atol 1e-6 -ts_dt 2e-5 ";
+  const std::string looser = "-contact_ts_rtol 4e-6 -contact_ts_atol 4e-6 ";
+  const std::string pressed =
+      "-rods 2 -rod_kappa1 0 -rod_tau 0 -rod0_motor_position 4,5,2 -rod1_motor_position 6,5.28,2 "
+      "-rod0_motor_axis 0.3,0,1 -rod1_motor_axis -0.3,0,1 -rod0_motor_frequency 0 "
+      "-rod1_motor_frequency 0 -ib_repulsion_distance 0.3125 -ib_repulsion_stiffness 2 "
+      "-ib_contact_treatment constraint -max_strain 0.2 -ts_type rosw -ts_rosw_type 2m "
+      "-allow_initial_contact -ts_max_time 4e-3 " +
+      adaptive;
+  const Outcome tight = RunScene(pressed), loose = RunScene(pressed + looser);
+  ASSERT_FALSE(tight.stopped) << tight.reason;
+  ASSERT_FALSE(loose.stopped) << loose.reason;
+  std::printf("pressed rods, 4 ms: %d steps, %d with the contact tolerances\n", (int)tight.steps,
+              (int)loose.steps);
+  EXPECT_LT(loose.steps, 0.8 * tight.steps);
+  double d = 1e300;
+  for (size_t k = 1; k < loose.nodes[0].size(); ++k)
+    for (size_t l = 1; l < loose.nodes[1].size(); ++l)
+      d = std::min(d, (loose.nodes[0].X[k] - loose.nodes[1].X[l]).norm());
+  EXPECT_GT(d, 0.99 * D);
+  const std::string apart = "-rods 2 -rod0_motor_position 3.5,5,2 -rod1_motor_position 6.5,5,2 "
+                            "-ib_repulsion_distance 0.3125 -ts_type rosw -ts_rosw_type 2m "
+                            "-ts_max_time 3e-3 " +
+                            adaptive;
+  const Outcome a = RunScene(apart), b = RunScene(apart + looser),
+                c = RunScene(apart + "-ts_rtol 4e-6 -ts_atol 4e-6");
+  ASSERT_FALSE(a.stopped) << a.reason;
+  std::printf("flagella apart, 3 ms: %d steps, %d with the contact tolerances, %d at theirs\n",
+              (int)a.steps, (int)b.steps, (int)c.steps);
+  EXPECT_LT(c.steps, 0.8 * a.steps); // the tolerance holds the steps
+  EXPECT_EQ(a.steps, b.steps);
+  for (size_t r = 0; r < 2; ++r)
+    for (size_t k = 0; k < a.nodes[r].size(); ++k) ASSERT_EQ(a.nodes[r].X[k], b.nodes[r].X[k]);
 }
 
 // Observed orders in dt of a fixed-step TS type: errors at the end of 2 ms (the rod coiling

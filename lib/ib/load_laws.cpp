@@ -66,6 +66,15 @@ void RepulsionLoadLaw::Gather(const RodSet &rods, const std::vector<RodNodes> &n
     }
 }
 
+bool RepulsionLoadLaw::InContact(const RodSet &rods, const std::vector<RodNodes> &nodes) {
+  if (!carried_.empty()) return true;
+  Gather(rods, nodes);
+  bool touch = false;
+  ForEachNodePairWithin(X_, rod_, params_.distance,
+                        [&](int, int, const Eigen::Vector3d &, double) { touch = true; });
+  return touch;
+}
+
 void RepulsionLoadLaw::AddCrossRodJacobian(const RodSet &rods, double,
                                            const std::vector<RodNodes> &nodes,
                                            const std::vector<Eigen::Vector3d> *V, double dt,

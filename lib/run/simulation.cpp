@@ -163,6 +163,13 @@ PetscErrorCode Simulation::ReadOptions() {
                              "repulsion pushes them apart), not at the same motor position",
                              "Simulation", params_.allow_initial_contact,
                              &params_.allow_initial_contact, nullptr));
+  PetscCall(PetscOptionsReal("-contact_ts_rtol",
+                             "-ts_rtol of a step that starts with rods in contact (closer than "
+                             "-ib_repulsion_distance, or carrying a contact force); 0: -ts_rtol",
+                             "Simulation", params_.contact_rtol, &params_.contact_rtol, nullptr));
+  PetscCall(PetscOptionsReal("-contact_ts_atol",
+                             "-ts_atol of a step that starts with rods in contact; 0: -ts_atol",
+                             "Simulation", params_.contact_atol, &params_.contact_atol, nullptr));
   PetscOptionsEnd();
   params_.output_dir = dir;
   params_.restart = restart;
@@ -173,6 +180,12 @@ PetscErrorCode Simulation::ReadOptions() {
   PetscCheck(params_.checkpoint_keep >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-checkpoint_keep must be non-negative (0 keeps all), got %" PetscInt_FMT,
              params_.checkpoint_keep);
+  PetscCheck(params_.contact_rtol >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-contact_ts_rtol must be non-negative (0: -ts_rtol), got %g",
+             (double)params_.contact_rtol);
+  PetscCheck(params_.contact_atol >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-contact_ts_atol must be non-negative (0: -ts_atol), got %g",
+             (double)params_.contact_atol);
   PetscCheck(params_.rods >= 1, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-rods must be at least 1, got %" PetscInt_FMT, params_.rods);
   PetscCheck(params_.output_interval > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
@@ -403,6 +416,9 @@ PetscErrorCode Simulation::SetupTimeStepper() {
   PetscCall(MultirateRegister());
   PetscCall(TSSetFromOptions(ts_));
   PetscCall(MultirateCheck(ts_));
+  PetscCall(TSGetTolerances(ts_, &atol_, nullptr, &rtol_, nullptr));
+  contact_rtol_ = params_.contact_rtol > 0 ? params_.contact_rtol : rtol_;
+  contact_atol_ = params_.contact_atol > 0 ? params_.contact_atol : atol_;
   PetscReal dt;
   PetscCall(TSGetTimeStep(ts_, &dt));
   PetscCheck(dt > 0 && std::isfinite(dt), comm, PETSC_ERR_ARG_OUTOFRANGE,
@@ -517,6 +533,14 @@ PetscErrorCode Simulation::PreStep(TS ts) {
   PetscCall(TSGetTime(ts, &sim->t_prev_));
   PetscCall(TSGetTimeStep(ts, &sim->dt_prev_));
   PetscCall(TSGetStepNumber(ts, &sim->step_prev_));
+  // The step's tolerances from the state it starts from, so that a restart steps the same.
+  if (sim->repulsion_law_ &&
+      (sim->contact_rtol_ != sim->rtol_ || sim->contact_atol_ != sim->atol_)) {
+    PetscCall(RodStateGetNodes(sim->rods_, Y, sim->nodes_));
+    const bool contact = sim->repulsion_law_->InContact(sim->rods_, sim->nodes_);
+    PetscCall(TSSetTolerances(ts, contact ? sim->contact_atol_ : sim->atol_, nullptr,
+                              contact ? sim->contact_rtol_ : sim->rtol_, nullptr));
+  }
   PetscFunctionReturn(0);
 }
 

@@ -48,6 +48,8 @@ struct SimulationParams {
   PetscBool allow_unused = PETSC_FALSE;
   PetscBool allow_initial_contact =
       PETSC_FALSE; // rods may start closer than the repulsion distance
+  // The TS tolerances of a step that starts with rods in contact; 0: -ts_rtol, -ts_atol.
+  PetscReal contact_rtol = 0, contact_atol = 0;
 };
 
 class Simulation {
@@ -129,6 +131,8 @@ private:
   Vec Y_prev_ = nullptr;
   PetscReal t_prev_ = 0, dt_prev_ = 0;
   PetscInt step_prev_ = 0;
+  // -ts_rtol and -ts_atol, and those of steps in contact (SetupTimeStepper).
+  PetscReal rtol_ = 0, atol_ = 0, contact_rtol_ = 0, contact_atol_ = 0;
   std::string stop_reason_;
   int signal_ = 0; // SIGTERM or SIGINT that stopped the run
   PetscInt last_output_step_ = -1;
