@@ -75,8 +75,9 @@ check "-restart $work/garbage.h5: checkpoint is truncated or not a flagella chec
 check "-restart $work/truncated.h5: checkpoint is truncated or not a flagella checkpoint" -restart "$work/truncated.h5"
 check "-restart $work/directory.h5: $work/directory.h5 is a directory" -restart "$work/directory.h5"
 check "-checkpoint_keep must be non-negative (0 keeps all), got -1" -checkpoint_keep -1
-check "-contact_ts_rtol must be non-negative (0: -ts_rtol), got -0.001" -contact_ts_rtol -1e-3
-check "-contact_ts_atol must be non-negative (0: -ts_atol), got -1" -contact_ts_atol -1
+check "-ib_contact_rtol must be finite and non-negative (0: -ts_rtol), got -0.001" -ib_contact_rtol -1e-3
+check "-ib_contact_atol must be finite and non-negative (0: -ts_atol), got inf" -ib_contact_atol inf
+check "-ib_contact_near_field_torques needs -ib_contact_mobility near_field_all, got near_field" -rods 2 -rod1_motor_position 6,5,2 -ts_type rosw -ib_contact_near_field_torques
 check "cells in direction 0, -grid_n gives 64" -grid_n 64 -rod_ds 0.15625 -restart "$checkpoint"
 check "rods with" -rods 2 -rod1_motor_position 6,5,2 -restart "$checkpoint"
 check "options given but never used" -rod_lenght 2

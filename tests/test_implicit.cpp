@@ -171,7 +171,7 @@ void CheckSplitJacobianInContact(const std::string &mobility) {
   PETSC_OK(VecDuplicate(Y, &Fm));
   PETSC_OK(VecDuplicate(Y, &JV));
   PETSC_OK(VecZeroEntries(Ydot));
-  if (mobility == "near_field_all") {
+  if (mobility.rfind("near_field_all", 0) == 0) {
     // Sheared triads, so that the rods' own loads, and the near field's dependence on where
     // they act, are not zero.
     PetscScalar *y;
@@ -250,25 +250,39 @@ TEST(SplitJacobian, MatchesDifferencesWithTheNearFieldOfTheRodsOwnLoads) {
   CheckSplitJacobianInContact("near_field_all");
 }
 
+// And with their torques' rotational near field (-ib_contact_near_field_torques): rod 0's
+// quaternion rows see rod 1's torques, d n / d Y recovered from the coloring's rows.
+TEST(SplitJacobian, MatchesDifferencesWithTheNearFieldOfTheRodsOwnTorques) {
+  CheckSplitJacobianInContact("near_field_all -ib_contact_near_field_torques");
+}
+
 // Two straight rods crossing at an angle, 0.28 um apart at the crossing in their rest shapes
 // (motors still), pressed into each other by their bending against the paper's repulsion
 // (D = 0.3125 um, c_r = 200 g/s^2). Runs `stepping` to 2, 4, ..., 12 ms; returns the smallest
 // distance between nodes of the two rods at each (motor nodes left out), or nothing if the run
 // stopped itself.
+const std::string kPressed =
+    "-rods 2 -rod_kappa1 0 -rod_tau 0 -rod0_motor_position 4,5,2 -rod1_motor_position 6,5.28,2 "
+    "-rod0_motor_axis 0.3,0,1 -rod1_motor_axis -0.3,0,1 -rod0_motor_frequency 0 "
+    "-rod1_motor_frequency 0 -ib_repulsion_distance 0.3125 -ib_repulsion_stiffness 200 "
+    "-max_strain 0.2 -ts_type rosw -ts_rosw_type 2m -ts_adapt_type none -allow_initial_contact ";
+
+// The smallest distance between nodes of the two rods, the motor nodes left out.
+double ContactDistance(const Outcome &out) {
+  double d = 1e300;
+  for (size_t k = 1; k < out.nodes[0].size(); ++k)
+    for (size_t l = 1; l < out.nodes[1].size(); ++l)
+      d = std::min(d, (out.nodes[0].X[k] - out.nodes[1].X[l]).norm());
+  return d;
+}
+
 std::vector<double> PressedContactDistances(const std::string &stepping) {
-  const std::string scene =
-      "-rods 2 -rod_kappa1 0 -rod_tau 0 -rod0_motor_position 4,5,2 -rod1_motor_position 6,5.28,2 "
-      "-rod0_motor_axis 0.3,0,1 -rod1_motor_axis -0.3,0,1 -rod0_motor_frequency 0 "
-      "-rod1_motor_frequency 0 -ib_repulsion_distance 0.3125 -ib_repulsion_stiffness 200 "
-      "-max_strain 0.2 -ts_type rosw -ts_rosw_type 2m -ts_adapt_type none -allow_initial_contact ";
   std::vector<double> distances;
   for (int ms = 2; ms <= 12; ms += 2) {
-    const Outcome out = RunScene(scene + stepping + " -ts_max_time " + std::to_string(ms * 1e-3));
+    const Outcome out =
+        RunScene(kPressed + stepping + " -ts_max_time " + std::to_string(ms * 1e-3));
     if (out.stopped) return {};
-    double d = 1e300;
-    for (size_t k = 1; k < out.nodes[0].size(); ++k)
-      for (size_t l = 1; l < out.nodes[1].size(); ++l)
-        d = std::min(d, (out.nodes[0].X[k] - out.nodes[1].X[l]).norm());
+    const double d = ContactDistance(out);
     distances.push_back(d);
     std::printf("%s: %d ms: %.4f um\n", stepping.c_str(), ms, d);
   }
@@ -333,30 +347,23 @@ TEST(RodsInContact, TheMultirateStepRunsPressedRodsAtTenTimesTheOldLimitWithoutP
 
 TEST(RodsInContact, ContactTolerancesHoldForStepsThatStartInContactOnly) {
   // Adaptive steps of the pressed rods (the constraint at c_r = 2, as above) over 4 ms: with
-  // -contact_ts_rtol/atol 4x -ts_rtol/atol they take fewer steps and still do not penetrate.
+  // -ib_contact_rtol/atol 4x -ts_rtol/atol they take fewer steps and still do not penetrate.
   // Two flagella 3 um apart (D = 0.3125 um) never touch: the contact tolerances change no
   // step of theirs, to the last bit.
   const double D = 0.3125;
   const std::string adaptive = "-ts_adapt_type dsp -ts_rtol 1e-6 -ts_atol 1e-6 -ts_dt 2e-5 ";
-  const std::string looser = "-contact_ts_rtol 4e-6 -contact_ts_atol 4e-6 ";
-  const std::string pressed =
-      "-rods 2 -rod_kappa1 0 -rod_tau 0 -rod0_motor_position 4,5,2 -rod1_motor_position 6,5.28,2 "
-      "-rod0_motor_axis 0.3,0,1 -rod1_motor_axis -0.3,0,1 -rod0_motor_frequency 0 "
-      "-rod1_motor_frequency 0 -ib_repulsion_distance 0.3125 -ib_repulsion_stiffness 2 "
-      "-ib_contact_treatment constraint -max_strain 0.2 -ts_type rosw -ts_rosw_type 2m "
-      "-allow_initial_contact -ts_max_time 4e-3 " +
-      adaptive;
+  const std::string looser = "-ib_contact_rtol 4e-6 -ib_contact_atol 4e-6 ";
+  const std::string pressed = kPressed +
+                              "-ib_repulsion_stiffness 2 -ib_contact_treatment constraint "
+                              "-ts_max_time 4e-3 " +
+                              adaptive;
   const Outcome tight = RunScene(pressed), loose = RunScene(pressed + looser);
   ASSERT_FALSE(tight.stopped) << tight.reason;
   ASSERT_FALSE(loose.stopped) << loose.reason;
   std::printf("pressed rods, 4 ms: %d steps, %d with the contact tolerances\n", (int)tight.steps,
               (int)loose.steps);
   EXPECT_LT(loose.steps, 0.8 * tight.steps);
-  double d = 1e300;
-  for (size_t k = 1; k < loose.nodes[0].size(); ++k)
-    for (size_t l = 1; l < loose.nodes[1].size(); ++l)
-      d = std::min(d, (loose.nodes[0].X[k] - loose.nodes[1].X[l]).norm());
-  EXPECT_GT(d, 0.99 * D);
+  EXPECT_GT(ContactDistance(loose), 0.99 * D);
   const std::string apart = "-rods 2 -rod0_motor_position 3.5,5,2 -rod1_motor_position 6.5,5,2 "
                             "-ib_repulsion_distance 0.3125 -ts_type rosw -ts_rosw_type 2m "
                             "-ts_max_time 3e-3 " +

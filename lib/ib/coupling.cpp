@@ -253,7 +253,8 @@ PetscErrorCode IBCoupling::LocalMobility(PetscReal ds, PetscReal *m_t, PetscReal
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode IBCoupling::MeasureNearField(NearFieldMobility *m, PetscReal *fit_error) {
+PetscErrorCode IBCoupling::MeasureNearField(NearFieldMobility *m, PetscReal *fit_error,
+                                            bool rotation) {
   const PetscReal reach = 2 * params_.kernel_width * grid_->h;
   const std::array<Eigen::Vector3d, 3> places = MeasurePlaces();
   const int n = 9; // radii i R / 8
@@ -262,28 +263,30 @@ PetscErrorCode IBCoupling::MeasureNearField(NearFieldMobility *m, PetscReal *fit
   for (int i = 0; i < n; ++i) rho[i] = reach * i / (n - 1);
   for (const Eigen::Vector3d &x0 : places)
     for (int dir = 0; dir < 3; ++dir) {
-      // A unit force at x0 along dir; probes at x0 +- rho_i e_d in each direction d.
+      // A unit force (torque) at x0 along dir; probes at x0 +- rho_i e_d in each direction d.
       std::vector<Eigen::Vector3d> probes;
       for (int i = 0; i < n; ++i)
         for (int d = 0; d < 3; ++d)
           for (int sign : {-1, 1}) probes.push_back(x0 + sign * rho[i] * Eigen::Vector3d::Unit(d));
       // Every probe's velocity.
+      const std::vector<Eigen::Vector3d> &response = rotation ? W_ : U_;
       const auto all = [&] {
         std::vector<double> v;
-        for (const Eigen::Vector3d &u : U_) v.insert(v.end(), u.data(), u.data() + 3);
+        for (const Eigen::Vector3d &u : response) v.insert(v.end(), u.data(), u.data() + 3);
         return v;
       };
-      PetscCall(SettledResponse({x0}, {Eigen::Vector3d::Unit(dir)}, {Eigen::Vector3d::Zero()},
-                                probes, all));
+      const Eigen::Vector3d unit = Eigen::Vector3d::Unit(dir), zero = Eigen::Vector3d::Zero();
+      PetscCall(
+          SettledResponse({x0}, {rotation ? zero : unit}, {rotation ? unit : zero}, probes, all));
       for (int i = 0, p = 0; i < n; ++i)
         for (int d = 0; d < 3; ++d)
           for (int sign = 0; sign < 2; ++sign, ++p) {
             // Along the force: c; normal to it: a (two directions of the three).
             const double w = 1.0 / (2 * places.size() * 3);
             if (d == dir)
-              c[i] += w * U_[p][dir];
+              c[i] += w * response[p][dir];
             else
-              a[i] += w / 2 * U_[p][dir];
+              a[i] += w / 2 * response[p][dir];
           }
     }
   PetscCall(fluid_->ResetInitialGuess());

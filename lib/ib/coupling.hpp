@@ -88,7 +88,10 @@ public:
   // The near-field mobility M(r) of one point force within the kernel's reach 2 m h
   // (near_field.hpp), averaged over three places in a cell and the three directions, and the
   // largest deviation of its fit relative to M(0). Needs a fluid without state (Stokes).
-  PetscErrorCode MeasureNearField(NearFieldMobility *m, PetscReal *fit_error);
+  // With rotation, of a point torque: the fluid's angular velocity about x + r (the rotation
+  // is small within the kernel's reach, so the same fit holds).
+  PetscErrorCode MeasureNearField(NearFieldMobility *m, PetscReal *fit_error,
+                                  bool rotation = false);
   // Ydot = G(t, Y) for the state Vec of rod.hpp: the Stokes model's ODE, or with a fluid
   // that has state, the velocities after its step dt from t.
   PetscErrorCode RHS(PetscReal t, PetscReal dt, Vec Y, Vec Ydot);

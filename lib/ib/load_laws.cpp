@@ -70,8 +70,11 @@ bool RepulsionLoadLaw::InContact(const RodSet &rods, const std::vector<RodNodes>
   if (!carried_.empty()) return true;
   Gather(rods, nodes);
   bool touch = false;
+  // Two motor nodes within D never part (AcceptStep leaves them out too).
   ForEachNodePairWithin(X_, rod_, params_.distance,
-                        [&](int, int, const Eigen::Vector3d &, double) { touch = true; });
+                        [&](int k, int l, const Eigen::Vector3d &, double) {
+                          touch = touch || !(rods.IsMotorNode(k) && rods.IsMotorNode(l));
+                        });
   return touch;
 }
 

@@ -64,7 +64,8 @@ public:
   // Under CONTACT_CONSTRAINT, the pairs' forces at the step's end become their carried forces.
   void AcceptStep(const RodSet &rods, const std::vector<RodNodes> &nodes) override;
   long LastPairs() const { return pairs_; }
-  // Whether rods touch at these nodes: a pair closer than D, or a carried force.
+  // Whether rods touch at these nodes: a pair closer than D (but two motor nodes), or a
+  // carried force.
   bool InContact(const RodSet &rods, const std::vector<RodNodes> &nodes);
   const CarriedForces &Carried() const { return carried_; }
   CarriedForces &Carried() { return carried_; }

@@ -101,6 +101,13 @@ PetscErrorCode LocalDragRHS(const RodSet &rods, const LocalDrag &drag, PetscReal
   PetscFunctionReturn(0);
 }
 
+Eigen::Vector3d NodeAngularVelocity(const LocalDrag &drag, PetscReal ds,
+                                    const Eigen::Quaterniond &q, const Eigen::Vector3d &n) {
+  const Eigen::Vector3d D3 = TriadFromQuaternion(q).col(2);
+  const Eigen::Vector3d n_slip = drag.axial_rotation ? Eigen::Vector3d(n.dot(D3) * D3) : n;
+  return n_slip / (drag.zeta_r * ds) + drag.mobility_r * n;
+}
+
 PetscErrorCode LocalDragRates(const RodSet &rods, const LocalDrag &drag, PetscReal t,
                               const std::vector<RodNodes> &nodes,
                               const std::vector<RodLoads> &loads, Vec Ydot,
@@ -124,9 +131,7 @@ PetscErrorCode LocalDragRates(const RodSet &rods, const LocalDrag &drag, PetscRe
                                      drag.zeta_r * p.ds) *
                    a;
       else {
-        const Eigen::Vector3d D3 = TriadFromQuaternion(nodes[r].q[k]).col(2);
-        const Eigen::Vector3d n_slip = drag.axial_rotation ? Eigen::Vector3d(n.dot(D3) * D3) : n;
-        omega[k] = n_slip / (drag.zeta_r * p.ds) + drag.mobility_r * n;
+        omega[k] = NodeAngularVelocity(drag, p.ds, nodes[r].q[k], n);
         V = loads[r].f[k] * (1 / (drag.zeta_t * p.ds) + drag.mobility_t);
         if (slip_only) V += (*slip_only)[r].f[k] / (drag.zeta_t * p.ds);
       }

@@ -48,6 +48,10 @@ PetscErrorCode LocalDragRates(const RodSet &rods, const LocalDrag &drag, PetscRe
                               const std::vector<RodLoads> &loads, Vec Ydot,
                               const std::vector<RodLoads> *slip_only = nullptr);
 
+// omega_k of a node that is not a motor node under the torque n (the mapping of LocalDrag).
+Eigen::Vector3d NodeAngularVelocity(const LocalDrag &drag, PetscReal ds,
+                                    const Eigen::Quaterniond &q, const Eigen::Vector3d &n);
+
 // What a TS needs for the drag model; it must outlive the TS it is set on.
 struct LocalDragProblem {
   const RodSet *rods = nullptr;

@@ -1,6 +1,8 @@
 // The implicit-explicit split of the rods' right-hand side (implicit_split.hpp).
 #include "run/implicit_split.hpp"
 
+#include "rod/rod_kernels.hpp"
+
 #include <algorithm>
 
 namespace flagella {
@@ -28,8 +30,19 @@ PetscErrorCode SplitParamsFromOptions(MPI_Comm comm, SplitParams &params) {
       "slip law alone), near_field (also the fluid's near-field mobility within the kernel) or "
       "near_field_all (and every rod's own loads move the other rods' nodes by it too)",
       "ImplicitSplit", ContactMobilityTypes, contact, &contact, nullptr));
+  PetscCall(PetscOptionsBool("-ib_contact_near_field_torques",
+                             "With -ib_contact_mobility near_field_all: every rod's own torques "
+                             "also turn the other rods' nodes by the fluid's rotational near "
+                             "field, in the implicit part",
+                             "ImplicitSplit", params.near_field_torques, &params.near_field_torques,
+                             nullptr));
   PetscOptionsEnd();
   params.contact_mobility = (ContactMobility)contact;
+  PetscCheck(!params.near_field_torques ||
+                 params.contact_mobility == CONTACT_MOBILITY_NEAR_FIELD_ALL,
+             comm, PETSC_ERR_ARG_INCOMP,
+             "-ib_contact_near_field_torques needs -ib_contact_mobility near_field_all, got %s",
+             ContactMobilityTypes[params.contact_mobility]);
   PetscCheck(params.local_mobility_scale > 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-ib_local_mobility_scale must be positive, got %g",
              (double)params.local_mobility_scale);
@@ -96,6 +109,16 @@ PetscErrorCode ImplicitSplit::MeasureMobilities(MPI_Comm comm, TS ts) {
                           "across (fitted within %.2g of M(0))\n",
                           near_field_.radius, M0(0, 0), MD(0, 0), MD(1, 1), (double)fit_error));
   }
+  if (rods_->rods.size() >= 2 && params_.near_field_torques) {
+    PetscReal fit_error;
+    PetscCall(coupling_->MeasureNearField(&rotation_, &fit_error, true));
+    PetscCall(PetscPrintf(comm,
+                          "flagella: the rods' torques turn the other rods' nodes within %.4g "
+                          "um by the fluid's rotational near field: M_rot(0) = %.4g 1/(g um s) "
+                          "(fitted within %.2g of M_rot(0))\n",
+                          rotation_.radius, rotation_.Fitted(Eigen::Vector3d::Zero())(0, 0),
+                          (double)fit_error));
+  }
   PetscFunctionReturn(0);
 }
 
@@ -157,6 +180,7 @@ PetscErrorCode ImplicitSplit::Rate(PetscReal t, Vec Y, Vec L) {
   for (size_t k = 0; k < V.size(); ++k)
     if (!rods_->IsMotorNode((PetscInt)k))
       for (int c = 0; c < 3; ++c) l[kRodNodeDof * k + c] += V[k][c];
+  if (rotation_.radius > 0) AddOwnRotation(l);
   PetscCall(VecRestoreArray(L, &l));
   PetscFunctionReturn(0);
 }
@@ -185,10 +209,95 @@ void ImplicitSplit::FindOwnPairs() {
 
 // Needs contact_X_ (FlattenContact) and local_loads_.
 void ImplicitSplit::GatherOwnLoads() {
-  own_f_.clear();
-  for (const RodLoads &loads : local_loads_)
+  own_f_.clear(), own_n_.clear(), own_q_.clear();
+  for (const RodLoads &loads : local_loads_) {
     own_f_.insert(own_f_.end(), loads.f.begin(), loads.f.end());
+    own_n_.insert(own_n_.end(), loads.n.begin(), loads.n.end());
+  }
+  for (const RodNodes &nodes : local_nodes_)
+    own_q_.insert(own_q_.end(), nodes.q.begin(), nodes.q.end());
   FindOwnPairs();
+}
+
+void ImplicitSplit::AddOwnRotation(PetscScalar *L) {
+  own_omega_.assign(own_n_.size(), Eigen::Vector3d::Zero());
+  for (const auto &[k, l] : own_pairs_)
+    own_omega_[k] += rotation_.Matrix(contact_X_[k] - contact_X_[l]) * own_n_[l];
+  for (size_t k = 0; k < own_omega_.size(); ++k) {
+    if (rods_->IsMotorNode((PetscInt)k) || own_omega_[k].squaredNorm() == 0) continue;
+    const Eigen::Vector4d qdot = QuaternionRate(own_omega_[k], own_q_[k]);
+    for (int c = 0; c < 4; ++c) L[kRodNodeDof * k + 3 + c] += qdot[c];
+  }
+}
+
+// The rows of q_k of the Jacobian of q_k' += R(M_rot(X_k - X_l) n_l, q_k), subtracted (R the
+// quaternion rate, linear in both). J's rows of q_l are d R(omega(q_l, n_l), q_l) / d Y with
+// omega the node's angular velocity (NodeAngularVelocity), so d n_l / d Y = B^+ (those rows -
+// C in q_l's own columns), B = d R / d n_l (4 x 3, of full rank) and C = d R / d q_l at n_l.
+PetscErrorCode ImplicitSplit::AddOwnRotationRows(Mat J, int k, int l) {
+  PetscFunctionBeginUser;
+  const double ds = rods_->rods[rods_->RodOf(l)].ds;
+  const Eigen::Vector3d &n = own_n_[l];
+  const auto rate_l = [&](const Eigen::Vector4d &y, const Eigen::Vector3d &torque) {
+    const Eigen::Quaterniond q(y[0], y[1], y[2], y[3]);
+    return QuaternionRate(NodeAngularVelocity(drag_, ds, q, torque), q);
+  };
+  const Eigen::Quaterniond &ql = own_q_[l];
+  const Eigen::Vector4d yl(ql.w(), ql.x(), ql.y(), ql.z());
+  Eigen::Matrix<double, 4, 3> B;
+  for (int c = 0; c < 3; ++c) B.col(c) = rate_l(yl, Eigen::Vector3d::Unit(c)); // linear in n
+  Eigen::Matrix4d C;
+  const double h = 1e-6;
+  for (int c = 0; c < 4; ++c) {
+    const Eigen::Vector4d e = h * Eigen::Vector4d::Unit(c);
+    C.col(c) = (rate_l(yl + e, n) - rate_l(yl - e, n)) / (2 * h);
+  }
+  const Eigen::Matrix<double, 3, 4> B_plus = (B.transpose() * B).inverse() * B.transpose();
+  // G: d R(omega, q_k) / d omega; H: d R(omega_kl, q) / d q at q_k (R is linear in q).
+  const Eigen::Vector3d dX = contact_X_[k] - contact_X_[l];
+  const Eigen::Matrix3d M = rotation_.Matrix(dX);
+  const Eigen::Vector3d omega = M * n;
+  Eigen::Matrix<double, 4, 3> G;
+  for (int c = 0; c < 3; ++c) G.col(c) = QuaternionRate(Eigen::Vector3d::Unit(c), own_q_[k]);
+  Eigen::Matrix4d H;
+  for (int c = 0; c < 4; ++c) {
+    const Eigen::Vector4d e = Eigen::Vector4d::Unit(c);
+    H.col(c) = QuaternionRate(omega, Eigen::Quaterniond(e[0], e[1], e[2], e[3]));
+  }
+  const Eigen::Matrix<double, 4, 3> GM = G * M;
+  // d n_l / d Y column by column from the four rows of q_l (the same columns in each: J's
+  // pattern is a node's whole stencil in every row).
+  std::vector<PetscInt> cols;
+  std::vector<Eigen::Vector4d> rows;
+  for (int e = 0; e < 4; ++e) {
+    PetscInt ncols;
+    const PetscInt *cj;
+    const PetscScalar *vj;
+    PetscCall(MatGetRow(J, kRodNodeDof * l + 3 + e, &ncols, &cj, &vj));
+    for (PetscInt i = 0; i < ncols; ++i) {
+      const size_t at = std::find(cols.begin(), cols.end(), cj[i]) - cols.begin();
+      if (at == cols.size()) cols.push_back(cj[i]), rows.push_back(Eigen::Vector4d::Zero());
+      rows[at][e] = vj[i];
+    }
+    PetscCall(MatRestoreRow(J, kRodNodeDof * l + 3 + e, &ncols, &cj, &vj));
+  }
+  for (size_t i = 0; i < cols.size(); ++i) {
+    const PetscInt own = cols[i] - (kRodNodeDof * l + 3);
+    const Eigen::Vector4d dR =
+        own >= 0 && own < 4 ? Eigen::Vector4d(rows[i] - C.col(own)) : rows[i];
+    const Eigen::Vector4d v = GM * (B_plus * dR);
+    for (int c = 0; c < 4; ++c) jacobian_rows_.Add(3 + c, cols[i], -v[c]);
+  }
+  // The near field's own dependence on X_k - X_l, and q_k's.
+  const Eigen::Matrix<double, 4, 3> GD = G * rotation_.Derivative(dX, n);
+  for (int c = 0; c < 4; ++c) {
+    for (int d = 0; d < 3; ++d) {
+      jacobian_rows_.Add(3 + c, kRodNodeDof * k + d, -GD(c, d));
+      jacobian_rows_.Add(3 + c, kRodNodeDof * l + d, GD(c, d));
+    }
+    for (int d = 0; d < 4; ++d) jacobian_rows_.Add(3 + c, kRodNodeDof * k + 3 + d, -H(c, d));
+  }
+  PetscFunctionReturn(0);
 }
 
 void ImplicitSplit::AddOwnNearField(std::vector<Eigen::Vector3d> &V) {
@@ -279,7 +388,10 @@ PetscErrorCode ImplicitSplit::AssembleJacobian(PetscReal shift, Mat J, Mat B) {
         for (int d = 0; d < 3; ++d)
           jacobian_rows_.Add(c, kRodNodeDof * blocks_[b].l + d, blocks_[b].dfdx(c, d));
     for (; p < own_pairs_.size() && own_pairs_[p].first == k; ++p)
-      if (!rods_->IsMotorNode(k)) PetscCall(AddOwnNearFieldRows(J, k, own_pairs_[p].second));
+      if (!rods_->IsMotorNode(k)) {
+        PetscCall(AddOwnNearFieldRows(J, k, own_pairs_[p].second));
+        if (rotation_.radius > 0) PetscCall(AddOwnRotationRows(J, k, own_pairs_[p].second));
+      }
     jacobian_rows_.EndNode();
   }
   PetscCall(jacobian_rows_.SetInto(B));

@@ -34,9 +34,12 @@ struct SplitParams {
   // with 1 and run with 2).
   PetscReal local_mobility_scale = 2;
   ContactMobility contact_mobility = CONTACT_MOBILITY_NEAR_FIELD;
+  // Under near_field_all: the rods' own torques turn the other rods' nodes within the kernel's
+  // reach by the fluid's rotational near field too (-ib_contact_near_field_torques).
+  PetscBool near_field_torques = PETSC_FALSE;
 };
 
-// Reads -ib_local_mobility_scale (> 0) and -ib_contact_mobility.
+// Reads -ib_local_mobility_scale (> 0), -ib_contact_mobility and -ib_contact_near_field_torques.
 PetscErrorCode SplitParamsFromOptions(MPI_Comm comm, SplitParams &params);
 
 // A matrix assembled a node's rows at a time: each row's entries are summed in a dense
@@ -105,9 +108,14 @@ private:
   // f_l of the rods' own loads f (local_loads_) for each, and B -= its Jacobian, d f_l / d Y taken
   // from the rows of l in J, the coloring's Jacobian of the local rate.
   void FindOwnPairs();
-  void GatherOwnLoads(); // own_f_ from local_loads_, and FindOwnPairs
+  void GatherOwnLoads(); // own_f_, own_n_, own_q_ from local_loads_ and local_nodes_; FindOwnPairs
   void AddOwnNearField(std::vector<Eigen::Vector3d> &V);
   PetscErrorCode AddOwnNearFieldRows(Mat J, int k, int l);
+  // Under near_field_torques: omega_k += M_rot(X_k - X_l) n_l of the rods' own torques n for the
+  // own pairs, into the quaternion rates of L; and B -= its Jacobian, d n_l / d Y recovered from
+  // the rows of q_l in J.
+  void AddOwnRotation(PetscScalar *L);
+  PetscErrorCode AddOwnRotationRows(Mat J, int k, int l);
   // B = shift I - J + blocks_ - the Jacobian of the own pairs' near field.
   PetscErrorCode AssembleJacobian(PetscReal shift, Mat J, Mat B);
   void FlattenContact();
@@ -130,7 +138,9 @@ private:
   std::vector<CrossRodBlock> near_sources_, near_blocks_;
   std::vector<std::pair<int, int>> own_pairs_;
   std::vector<int> node_rod_; // the rod of each node (Setup)
-  std::vector<Eigen::Vector3d> own_f_;
+  std::vector<Eigen::Vector3d> own_f_, own_n_, own_omega_;
+  std::vector<Eigen::Quaterniond> own_q_;
+  NearFieldMobility rotation_; // the rotational near field of a point torque (none: radius 0)
 };
 
 } // namespace flagella

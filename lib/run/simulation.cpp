@@ -66,9 +66,13 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm) {
 // or one of PETSc's flag forms (monitors, viewers, -help, -snes_mf_operator, ...). The words of
 // the database are split as PETSc splits them when it inserts them (PetscOptionsValidKey).
 PetscErrorCode Simulation::CheckOptionValues() {
-  static const char *const our_flags[] = {
-      "allow_unused_options", "fluid_advection",       "markers",
-      "output_fluid",         "allow_initial_contact", "h"};
+  static const char *const our_flags[] = {"allow_unused_options",
+                                          "fluid_advection",
+                                          "markers",
+                                          "output_fluid",
+                                          "allow_initial_contact",
+                                          "h",
+                                          "ib_contact_near_field_torques"};
   static const char *const petsc_flag_forms[] = {"monitor",
                                                  "view",
                                                  "converged_reason",
@@ -163,11 +167,11 @@ PetscErrorCode Simulation::ReadOptions() {
                              "repulsion pushes them apart), not at the same motor position",
                              "Simulation", params_.allow_initial_contact,
                              &params_.allow_initial_contact, nullptr));
-  PetscCall(PetscOptionsReal("-contact_ts_rtol",
+  PetscCall(PetscOptionsReal("-ib_contact_rtol",
                              "-ts_rtol of a step that starts with rods in contact (closer than "
                              "-ib_repulsion_distance, or carrying a contact force); 0: -ts_rtol",
                              "Simulation", params_.contact_rtol, &params_.contact_rtol, nullptr));
-  PetscCall(PetscOptionsReal("-contact_ts_atol",
+  PetscCall(PetscOptionsReal("-ib_contact_atol",
                              "-ts_atol of a step that starts with rods in contact; 0: -ts_atol",
                              "Simulation", params_.contact_atol, &params_.contact_atol, nullptr));
   PetscOptionsEnd();
@@ -180,11 +184,13 @@ PetscErrorCode Simulation::ReadOptions() {
   PetscCheck(params_.checkpoint_keep >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-checkpoint_keep must be non-negative (0 keeps all), got %" PetscInt_FMT,
              params_.checkpoint_keep);
-  PetscCheck(params_.contact_rtol >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
-             "-contact_ts_rtol must be non-negative (0: -ts_rtol), got %g",
+  PetscCheck(params_.contact_rtol >= 0 && std::isfinite(params_.contact_rtol), comm,
+             PETSC_ERR_ARG_OUTOFRANGE,
+             "-ib_contact_rtol must be finite and non-negative (0: -ts_rtol), got %g",
              (double)params_.contact_rtol);
-  PetscCheck(params_.contact_atol >= 0, comm, PETSC_ERR_ARG_OUTOFRANGE,
-             "-contact_ts_atol must be non-negative (0: -ts_atol), got %g",
+  PetscCheck(params_.contact_atol >= 0 && std::isfinite(params_.contact_atol), comm,
+             PETSC_ERR_ARG_OUTOFRANGE,
+             "-ib_contact_atol must be finite and non-negative (0: -ts_atol), got %g",
              (double)params_.contact_atol);
   PetscCheck(params_.rods >= 1, comm, PETSC_ERR_ARG_OUTOFRANGE,
              "-rods must be at least 1, got %" PetscInt_FMT, params_.rods);
