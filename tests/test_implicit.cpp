@@ -258,9 +258,7 @@ TEST(SplitJacobian, MatchesDifferencesWithTheNearFieldOfTheRodsOwnTorques) {
 
 // Two straight rods crossing at an angle, 0.28 um apart at the crossing in their rest shapes
 // (motors still), pressed into each other by their bending against the paper's repulsion
-// (D = 0.3125 um, c_r = 200 g/s^2). Runs `stepping` to 2, 4, ..., 12 ms; returns the smallest
-// distance between nodes of the two rods at each (motor nodes left out), or nothing if the run
-// stopped itself.
+// (D = 0.3125 um, c_r = 200 g/s^2).
 const std::string kPressed =
     "-rods 2 -rod_kappa1 0 -rod_tau 0 -rod0_motor_position 4,5,2 -rod1_motor_position 6,5.28,2 "
     "-rod0_motor_axis 0.3,0,1 -rod1_motor_axis -0.3,0,1 -rod0_motor_frequency 0 "
@@ -276,6 +274,8 @@ double ContactDistance(const Outcome &out) {
   return d;
 }
 
+// Runs the pressed rods with `stepping` to 2, 4, ..., 12 ms; returns ContactDistance at each,
+// or nothing if the run stopped itself.
 std::vector<double> PressedContactDistances(const std::string &stepping) {
   std::vector<double> distances;
   for (int ms = 2; ms <= 12; ms += 2) {

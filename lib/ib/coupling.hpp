@@ -88,8 +88,8 @@ public:
   // The near-field mobility M(r) of one point force within the kernel's reach 2 m h
   // (near_field.hpp), averaged over three places in a cell and the three directions, and the
   // largest deviation of its fit relative to M(0). Needs a fluid without state (Stokes).
-  // With rotation, of a point torque: the fluid's angular velocity about x + r (the rotation
-  // is small within the kernel's reach, so the same fit holds).
+  // With rotation, of a point torque: the fluid's angular velocity at x + r, which has the
+  // same form a I + b r r^T by symmetry, fitted the same way.
   PetscErrorCode MeasureNearField(NearFieldMobility *m, PetscReal *fit_error,
                                   bool rotation = false);
   // Ydot = G(t, Y) for the state Vec of rod.hpp: the Stokes model's ODE, or with a fluid
