@@ -30,9 +30,22 @@ import statistics
 import flagella_run
 
 # options/pair_stepping.opts with the paper's spring at the run's c_r (--repulsion-stiffness,
-# "{c_r}") and the near field of the repulsion alone: the recommendation before the constraint.
+# "{c_r}"), the near field of the repulsion alone and no contact tolerances: the recommendation
+# before the constraint.
 SPRING = ["-options_file", "options/pair_stepping.opts", "-ib_contact_treatment", "spring",
-          "-ib_repulsion_stiffness", "{c_r}", "-ib_contact_mobility", "near_field"]
+          "-ib_repulsion_stiffness", "{c_r}", "-ib_contact_mobility", "near_field",
+          "-ib_contact_near_field_torques", "false", "-ib_contact_rtol", "0",
+          "-ib_contact_atol", "0"]
+# The recommendation of the subsection before the last of SPEED_ACCURACY.md section 5
+# (pair_stepping.opts then, with -ib_contact_rtol/atol given by CONTACT_TOL).
+PREVIOUS = ["-options_file", "options/pair_stepping.opts", "-ib_contact_near_field_torques",
+            "false", "-ib_repulsion_stiffness", "1"]
+
+
+def CONTACT_TOL(tol):
+    return ["-ib_contact_rtol", tol, "-ib_contact_atol", tol]
+
+
 # name: (options after the archived run's own, a description for the table)
 VARIANTS = {
     "reference": (["-ts_adapt_type", "none", "-ts_dt", "2.5e-6"], "reference: fixed 2.5e-6 s"),
@@ -44,17 +57,18 @@ VARIANTS = {
     "adapt_1e-4": ([], "adaptive 1e-4, the basic controller"),
     "fixed_2e-5": (["-ts_adapt_type", "none", "-ts_dt", "2e-5"], "fixed 2e-5 s"),
     "recommended": (["-options_file", "options/pair_stepping.opts"], "options/pair_stepping.opts"),
-    "contact_1e-4": (["-options_file", "options/pair_stepping.opts", "-ib_contact_rtol", "1e-4",
-                      "-ib_contact_atol", "1e-4"],
-                     "pair_stepping.opts with tolerances 1e-4 in contact too"),
-    "contact_1.5e-4": (["-options_file", "options/pair_stepping.opts", "-ib_contact_rtol",
-                        "1.5e-4", "-ib_contact_atol", "1.5e-4"],
-                       "pair_stepping.opts with tolerances 1.5e-4 in contact"),
-    "torques": (["-options_file", "options/pair_stepping.opts", "-ib_contact_near_field_torques",
-                 "true"], "pair_stepping.opts with the torques' near field implicit"),
-    "torques_1e-4": (["-options_file", "options/pair_stepping.opts", "-ib_contact_near_field_torques",
-                      "true", "-ib_contact_rtol", "1e-4", "-ib_contact_atol", "1e-4"],
-                     "the torques' near field implicit, tolerances 1e-4 in contact too"),
+    "previous": (PREVIOUS + CONTACT_TOL("2e-4"),
+                 "the previous pair_stepping.opts: c_r = 1, 2e-4 in contact"),
+    "contact_1e-4": (PREVIOUS + CONTACT_TOL("1e-4"), "the previous, 1e-4 in contact too"),
+    "contact_1.5e-4": (PREVIOUS + CONTACT_TOL("1.5e-4"), "the previous, 1.5e-4 in contact"),
+    "torques": (PREVIOUS + CONTACT_TOL("2e-4") + ["-ib_contact_near_field_torques", "true"],
+                "the previous with the torques' near field implicit"),
+    "torques_1e-4": (PREVIOUS + CONTACT_TOL("1e-4") + ["-ib_contact_near_field_torques", "true"],
+                     "the previous with the torques' near field implicit, 1e-4 in contact"),
+    "torques_cr0.5": (["-options_file", "options/pair_stepping.opts"] + CONTACT_TOL("2e-4"),
+                      "the torques' near field implicit, c_r = 0.5, 2e-4 in contact"),
+    "torques_cr0.5_1e-4": (["-options_file", "options/pair_stepping.opts"] + CONTACT_TOL("1e-4"),
+                           "the torques' near field implicit, c_r = 0.5, 1e-4 in contact too"),
     "spring": (SPRING, "spring: pair_stepping.opts with eq. 28's spring, near field of the "
                "repulsion only"),
     "dsp_2e-4": (SPRING + ["-ts_rtol", "2e-4", "-ts_atol", "2e-4"], "spring, tolerances 2e-4"),

@@ -230,30 +230,66 @@ void ImplicitSplit::AddOwnRotation(PetscScalar *L) {
   }
 }
 
-// The rows of q_k of the Jacobian of q_k' += R(M_rot(X_k - X_l) n_l, q_k), subtracted (R the
-// quaternion rate, linear in both). J's rows of q_l are d R(omega(q_l, n_l), q_l) / d Y with
-// omega the node's angular velocity (NodeAngularVelocity), so d n_l / d Y = B^+ (those rows -
-// C in q_l's own columns), B = d R / d n_l (4 x 3, of full rank) and C = d R / d q_l at n_l.
-PetscErrorCode ImplicitSplit::AddOwnRotationRows(Mat J, int k, int l) {
+// d n_l / d Y of every source l of the own pairs, as (column, d n_l / d y_column). J's rows of
+// q_l are d R(omega(q_l, n_l), q_l) / d Y, with R the quaternion rate and omega the node's
+// angular velocity (NodeAngularVelocity), so d n_l / d Y = B^+ (those rows - C in q_l's own
+// columns), B = d R / d n_l (4 x 3, of full rank) and C = d R / d q_l at n_l.
+PetscErrorCode ImplicitSplit::TorqueRows(Mat J) {
   PetscFunctionBeginUser;
-  const double ds = rods_->rods[rods_->RodOf(l)].ds;
-  const Eigen::Vector3d &n = own_n_[l];
-  const auto rate_l = [&](const Eigen::Vector4d &y, const Eigen::Vector3d &torque) {
-    const Eigen::Quaterniond q(y[0], y[1], y[2], y[3]);
-    return QuaternionRate(NodeAngularVelocity(drag_, ds, q, torque), q);
-  };
-  const Eigen::Quaterniond &ql = own_q_[l];
-  const Eigen::Vector4d yl(ql.w(), ql.x(), ql.y(), ql.z());
-  Eigen::Matrix<double, 4, 3> B;
-  for (int c = 0; c < 3; ++c) B.col(c) = rate_l(yl, Eigen::Vector3d::Unit(c)); // linear in n
-  Eigen::Matrix4d C;
-  const double h = 1e-6;
-  for (int c = 0; c < 4; ++c) {
-    const Eigen::Vector4d e = h * Eigen::Vector4d::Unit(c);
-    C.col(c) = (rate_l(yl + e, n) - rate_l(yl - e, n)) / (2 * h);
+  torque_rows_.resize(own_n_.size());
+  std::vector<char> done(own_n_.size(), 0);
+  for (const auto &pair : own_pairs_) {
+    const int l = pair.second;
+    if (done[l]) continue;
+    done[l] = 1;
+    const double ds = rods_->rods[node_rod_[l]].ds;
+    const Eigen::Vector3d &n = own_n_[l];
+    const auto rate_l = [&](const Eigen::Vector4d &y, const Eigen::Vector3d &torque) {
+      const Eigen::Quaterniond q(y[0], y[1], y[2], y[3]);
+      return QuaternionRate(NodeAngularVelocity(drag_, ds, q, torque), q);
+    };
+    const Eigen::Quaterniond &ql = own_q_[l];
+    const Eigen::Vector4d yl(ql.w(), ql.x(), ql.y(), ql.z());
+    Eigen::Matrix<double, 4, 3> B;
+    for (int c = 0; c < 3; ++c) B.col(c) = rate_l(yl, Eigen::Vector3d::Unit(c)); // linear in n
+    Eigen::Matrix4d C;
+    const double h = 1e-6;
+    for (int c = 0; c < 4; ++c) {
+      const Eigen::Vector4d e = h * Eigen::Vector4d::Unit(c);
+      C.col(c) = (rate_l(yl + e, n) - rate_l(yl - e, n)) / (2 * h);
+    }
+    const Eigen::Matrix<double, 3, 4> B_plus = (B.transpose() * B).inverse() * B.transpose();
+    // The four rows of q_l, column by column.
+    std::vector<PetscInt> cols;
+    std::vector<Eigen::Vector4d> rows;
+    for (int e = 0; e < 4; ++e) {
+      PetscInt ncols;
+      const PetscInt *cj;
+      const PetscScalar *vj;
+      PetscCall(MatGetRow(J, kRodNodeDof * l + 3 + e, &ncols, &cj, &vj));
+      for (PetscInt i = 0; i < ncols; ++i) {
+        const size_t at = std::find(cols.begin(), cols.end(), cj[i]) - cols.begin();
+        if (at == cols.size()) cols.push_back(cj[i]), rows.push_back(Eigen::Vector4d::Zero());
+        rows[at][e] = vj[i];
+      }
+      PetscCall(MatRestoreRow(J, kRodNodeDof * l + 3 + e, &ncols, &cj, &vj));
+    }
+    torque_rows_[l].clear();
+    for (size_t i = 0; i < cols.size(); ++i) {
+      const PetscInt own = cols[i] - (kRodNodeDof * l + 3);
+      const Eigen::Vector4d dR =
+          own >= 0 && own < 4 ? Eigen::Vector4d(rows[i] - C.col(own)) : rows[i];
+      torque_rows_[l].push_back({cols[i], B_plus * dR});
+    }
   }
-  const Eigen::Matrix<double, 3, 4> B_plus = (B.transpose() * B).inverse() * B.transpose();
-  // G: d R(omega, q_k) / d omega; H: d R(omega_kl, q) / d q at q_k (R is linear in q).
+  PetscFunctionReturn(0);
+}
+
+// The rows of q_k of the Jacobian of q_k' += R(M_rot(X_k - X_l) n_l, q_k), subtracted (R is
+// linear in both), with d n_l / d Y from TorqueRows.
+void ImplicitSplit::AddOwnRotationRows(int k, int l) {
+  const Eigen::Vector3d &n = own_n_[l];
+  // G: d R(omega, q_k) / d omega; H: d R(omega_kl, q) / d q at q_k.
   const Eigen::Vector3d dX = contact_X_[k] - contact_X_[l];
   const Eigen::Matrix3d M = rotation_.Matrix(dX);
   const Eigen::Vector3d omega = M * n;
@@ -265,28 +301,9 @@ PetscErrorCode ImplicitSplit::AddOwnRotationRows(Mat J, int k, int l) {
     H.col(c) = QuaternionRate(omega, Eigen::Quaterniond(e[0], e[1], e[2], e[3]));
   }
   const Eigen::Matrix<double, 4, 3> GM = G * M;
-  // d n_l / d Y column by column from the four rows of q_l (the same columns in each: J's
-  // pattern is a node's whole stencil in every row).
-  std::vector<PetscInt> cols;
-  std::vector<Eigen::Vector4d> rows;
-  for (int e = 0; e < 4; ++e) {
-    PetscInt ncols;
-    const PetscInt *cj;
-    const PetscScalar *vj;
-    PetscCall(MatGetRow(J, kRodNodeDof * l + 3 + e, &ncols, &cj, &vj));
-    for (PetscInt i = 0; i < ncols; ++i) {
-      const size_t at = std::find(cols.begin(), cols.end(), cj[i]) - cols.begin();
-      if (at == cols.size()) cols.push_back(cj[i]), rows.push_back(Eigen::Vector4d::Zero());
-      rows[at][e] = vj[i];
-    }
-    PetscCall(MatRestoreRow(J, kRodNodeDof * l + 3 + e, &ncols, &cj, &vj));
-  }
-  for (size_t i = 0; i < cols.size(); ++i) {
-    const PetscInt own = cols[i] - (kRodNodeDof * l + 3);
-    const Eigen::Vector4d dR =
-        own >= 0 && own < 4 ? Eigen::Vector4d(rows[i] - C.col(own)) : rows[i];
-    const Eigen::Vector4d v = GM * (B_plus * dR);
-    for (int c = 0; c < 4; ++c) jacobian_rows_.Add(3 + c, cols[i], -v[c]);
+  for (const auto &[col, dn] : torque_rows_[l]) {
+    const Eigen::Vector4d v = GM * dn;
+    for (int c = 0; c < 4; ++c) jacobian_rows_.Add(3 + c, col, -v[c]);
   }
   // The near field's own dependence on X_k - X_l, and q_k's.
   const Eigen::Matrix<double, 4, 3> GD = G * rotation_.Derivative(dX, n);
@@ -297,7 +314,6 @@ PetscErrorCode ImplicitSplit::AddOwnRotationRows(Mat J, int k, int l) {
     }
     for (int d = 0; d < 4; ++d) jacobian_rows_.Add(3 + c, kRodNodeDof * k + 3 + d, -H(c, d));
   }
-  PetscFunctionReturn(0);
 }
 
 void ImplicitSplit::AddOwnNearField(std::vector<Eigen::Vector3d> &V) {
@@ -368,6 +384,7 @@ PetscErrorCode ImplicitSplit::AssembleJacobian(PetscReal shift, Mat J, Mat B) {
   std::stable_sort(blocks_.begin(), blocks_.end(), by_row);
   std::stable_sort(own_pairs_.begin(), own_pairs_.end(),
                    [](const auto &a, const auto &b) { return a.first < b.first; });
+  if (rotation_.radius > 0) PetscCall(TorqueRows(J));
   const PetscInt nodes = rods_->NumNodes();
   jacobian_rows_.Begin(nodes);
   size_t b = 0, p = 0;
@@ -390,7 +407,7 @@ PetscErrorCode ImplicitSplit::AssembleJacobian(PetscReal shift, Mat J, Mat B) {
     for (; p < own_pairs_.size() && own_pairs_[p].first == k; ++p)
       if (!rods_->IsMotorNode(k)) {
         PetscCall(AddOwnNearFieldRows(J, k, own_pairs_[p].second));
-        if (rotation_.radius > 0) PetscCall(AddOwnRotationRows(J, k, own_pairs_[p].second));
+        if (rotation_.radius > 0) AddOwnRotationRows(k, own_pairs_[p].second);
       }
     jacobian_rows_.EndNode();
   }

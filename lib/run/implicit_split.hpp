@@ -112,10 +112,11 @@ private:
   void AddOwnNearField(std::vector<Eigen::Vector3d> &V);
   PetscErrorCode AddOwnNearFieldRows(Mat J, int k, int l);
   // Under near_field_torques: omega_k += M_rot(X_k - X_l) n_l of the rods' own torques n for the
-  // own pairs, into the quaternion rates of L; and B -= its Jacobian, d n_l / d Y recovered from
-  // the rows of q_l in J.
+  // own pairs, into the quaternion rates of L; and B -= its Jacobian, d n_l / d Y recovered
+  // once per source l from its rows of q_l in J (TorqueRows).
   void AddOwnRotation(PetscScalar *L);
-  PetscErrorCode AddOwnRotationRows(Mat J, int k, int l);
+  PetscErrorCode TorqueRows(Mat J);
+  void AddOwnRotationRows(int k, int l);
   // B = shift I - J + blocks_ - the Jacobian of the own pairs' near field.
   PetscErrorCode AssembleJacobian(PetscReal shift, Mat J, Mat B);
   void FlattenContact();
@@ -141,6 +142,7 @@ private:
   std::vector<Eigen::Vector3d> own_f_, own_n_, own_omega_;
   std::vector<Eigen::Quaterniond> own_q_;
   NearFieldMobility rotation_; // the rotational near field of a point torque (none: radius 0)
+  std::vector<std::vector<std::pair<PetscInt, Eigen::Vector3d>>> torque_rows_; // TorqueRows
 };
 
 } // namespace flagella
