@@ -12,7 +12,7 @@ nodes (ds = h/2 > D).
 The repulsion stiffness is a penalty (--repulsion-stiffness, default 20 g/s^2 against the
 paper's 200, the value of the archived runs): the rods in contact stay at >= 0.97 D with it
 (>= 0.998 D with 200; 32^3, LL CW-CW at 0.35 s). options/pair_stepping.opts, which comes
-after it, makes the contact a constraint (pressed pairs at D) with its own c_r = 1. For the
+after it, makes the contact a constraint (pressed pairs at D) with its own c_r = 0.5. For the
 paper's spring, give --pair-stepping a file that includes it and then sets
 `-ib_contact_treatment spring -ib_repulsion_stiffness C` (postprocess/SPEED_ACCURACY.md
 section 5).

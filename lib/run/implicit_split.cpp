@@ -233,7 +233,8 @@ void ImplicitSplit::AddOwnRotation(PetscScalar *L) {
 // d n_l / d Y of every source l of the own pairs, as (column, d n_l / d y_column). J's rows of
 // q_l are d R(omega(q_l, n_l), q_l) / d Y, with R the quaternion rate and omega the node's
 // angular velocity (NodeAngularVelocity), so d n_l / d Y = B^+ (those rows - C in q_l's own
-// columns), B = d R / d n_l (4 x 3, of full rank) and C = d R / d q_l at n_l.
+// columns), B = d R / d n_l (4 x 3, of full rank while m_r > 0: the slip turns only about D3)
+// and C = d R / d q_l at n_l.
 PetscErrorCode ImplicitSplit::TorqueRows(Mat J) {
   PetscFunctionBeginUser;
   torque_rows_.resize(own_n_.size());
