@@ -539,7 +539,7 @@ PetscErrorCode Simulation::PreStep(TS ts) {
   PetscCall(TSGetTime(ts, &sim->t_prev_));
   PetscCall(TSGetTimeStep(ts, &sim->dt_prev_));
   PetscCall(TSGetStepNumber(ts, &sim->step_prev_));
-  // The step's tolerances from the state it starts from, so that a restart steps the same.
+  // The step's tolerances from the state it starts from, so that a restart chooses the same.
   if (sim->repulsion_law_ &&
       (sim->contact_rtol_ != sim->rtol_ || sim->contact_atol_ != sim->atol_)) {
     PetscCall(RodStateGetNodes(sim->rods_, Y, sim->nodes_));
