@@ -182,14 +182,9 @@ void CheckSplitJacobianInContact(const std::string &mobility) {
   const double eps = 1e-7, shift = 1e5, t = 0;
   Mat A, B;
   ASSERT_EQ(TSGetIJacobian(ts, &A, &B, nullptr, nullptr), 0);
-  // Twice, first at another shift: the second keeps the first's pattern and writes its values
-  // into it (NodeRows).
-  PetscObjectState first, second;
+  // Twice, first at another shift: the second replaces the first's rows (NodeRows).
   ASSERT_EQ(TSComputeIJacobian(ts, t, Y, Ydot, 3 * shift, A, B, PETSC_TRUE), 0);
-  PETSC_OK(MatGetNonzeroState(B, &first));
   ASSERT_EQ(TSComputeIJacobian(ts, t, Y, Ydot, shift, A, B, PETSC_TRUE), 0);
-  PETSC_OK(MatGetNonzeroState(B, &second));
-  EXPECT_EQ(first, second); // the pattern kept: LU keeps its symbolic factorization
   for (const bool both : {false, true}) {
     // A smooth perturbation of rod 1's positions (node k moves by (sin, cos, 0) of 0.3 k), and
     // with both of rod 0's by (cos, 0, sin) of 0.5 k.

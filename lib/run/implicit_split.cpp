@@ -69,7 +69,7 @@ PetscErrorCode ImplicitSplit::Setup(MPI_Comm comm, TS ts, const RodSet &rods, IB
   const PetscInt n = kRodNodeDof * rods.NumNodes();
   node_rod_.resize(rods.NumNodes());
   for (PetscInt k = 0; k < rods.NumNodes(); ++k) node_rod_[k] = (int)rods.RodOf(k);
-  PetscCall(MatCreateSeqAIJ(PETSC_COMM_SELF, n, n, 0, nullptr, &jacobian_));
+  PetscCall(MatCreateSeqBAIJ(PETSC_COMM_SELF, kRodNodeDof, n, n, 0, nullptr, &jacobian_));
   PetscCall(VecDuplicate(Y, &local_rate_));
   PetscCall(TSSetIFunction(ts, nullptr, IFunction, this));
   PetscCall(TSSetIJacobian(ts, jacobian_, jacobian_, IJacobian, this));
@@ -230,20 +230,46 @@ void ImplicitSplit::AddOwnRotation(PetscScalar *L) {
   }
 }
 
-// d n_l / d Y of every source l of the own pairs, as (column, d n_l / d y_column). J's rows of
-// q_l are d R(omega(q_l, n_l), q_l) / d Y, with R the quaternion rate and omega the node's
-// angular velocity (NodeAngularVelocity), so d n_l / d Y = B^+ (those rows - C in q_l's own
-// columns), B = d R / d n_l (4 x 3, of full rank while m_r > 0: the slip turns only about D3)
-// and C = d R / d q_l at n_l.
-PetscErrorCode ImplicitSplit::TorqueRows(Mat J) {
+// source_rows_[l] of every source l of the own pairs, from J's rows of l, node by node. The
+// rate of X_l (l not a motor node) is f_l (1/(zeta_t ds) + m_t) (LocalDragRates), so d f_l / d Y
+// is J's rows of X_l over that factor. J's rows of q_l are d R(omega(q_l, n_l), q_l) / d Y, with
+// R the quaternion rate and omega the node's angular velocity (NodeAngularVelocity), so
+// d n_l / d Y = B^+ (those rows - C in q_l's own columns), B = d R / d n_l (4 x 3, of full rank
+// while m_r > 0: the slip turns only about D3) and C = d R / d q_l at n_l.
+PetscErrorCode ImplicitSplit::SourceRowsOf(Mat J) {
   PetscFunctionBeginUser;
-  torque_rows_.resize(own_n_.size());
+  source_rows_.resize(own_n_.size());
   std::vector<char> done(own_n_.size(), 0);
   for (const auto &pair : own_pairs_) {
     const int l = pair.second;
     if (done[l]) continue;
     done[l] = 1;
+    // J's 7 rows of l, a 7 x 7 block for each node their columns touch.
+    std::vector<SourceRows> &out = source_rows_[l];
+    std::vector<Eigen::Matrix<double, kRodNodeDof, kRodNodeDof>> J_l;
+    out.clear();
+    for (int e = 0; e < kRodNodeDof; ++e) {
+      PetscInt ncols;
+      const PetscInt *cj;
+      const PetscScalar *vj;
+      PetscCall(MatGetRow(J, kRodNodeDof * l + e, &ncols, &cj, &vj));
+      for (PetscInt i = 0; i < ncols; ++i) {
+        const PetscInt m = cj[i] / kRodNodeDof;
+        size_t at = 0;
+        while (at < out.size() && out[at].node != m) ++at;
+        if (at == out.size())
+          out.push_back({m, {}}), J_l.push_back(decltype(J_l)::value_type::Zero());
+        J_l[at](e, cj[i] % kRodNodeDof) = vj[i];
+      }
+      PetscCall(MatRestoreRow(J, kRodNodeDof * l + e, &ncols, &cj, &vj));
+    }
     const double ds = rods_->rods[node_rod_[l]].ds;
+    const double factor = 1 / (drag_.zeta_t * ds) + drag_.mobility_t;
+    for (size_t i = 0; i < out.size(); ++i) {
+      out[i].S.setZero();
+      out[i].S.topRows<3>() = J_l[i].topRows<3>() / factor;
+    }
+    if (rotation_.radius == 0) continue;
     const Eigen::Vector3d &n = own_n_[l];
     const auto rate_l = [&](const Eigen::Vector4d &y, const Eigen::Vector3d &torque) {
       const Eigen::Quaterniond q(y[0], y[1], y[2], y[3]);
@@ -260,34 +286,17 @@ PetscErrorCode ImplicitSplit::TorqueRows(Mat J) {
       C.col(c) = (rate_l(yl + e, n) - rate_l(yl - e, n)) / (2 * h);
     }
     const Eigen::Matrix<double, 3, 4> B_plus = (B.transpose() * B).inverse() * B.transpose();
-    // The four rows of q_l, column by column.
-    std::vector<PetscInt> cols;
-    std::vector<Eigen::Vector4d> rows;
-    for (int e = 0; e < 4; ++e) {
-      PetscInt ncols;
-      const PetscInt *cj;
-      const PetscScalar *vj;
-      PetscCall(MatGetRow(J, kRodNodeDof * l + 3 + e, &ncols, &cj, &vj));
-      for (PetscInt i = 0; i < ncols; ++i) {
-        const size_t at = std::find(cols.begin(), cols.end(), cj[i]) - cols.begin();
-        if (at == cols.size()) cols.push_back(cj[i]), rows.push_back(Eigen::Vector4d::Zero());
-        rows[at][e] = vj[i];
-      }
-      PetscCall(MatRestoreRow(J, kRodNodeDof * l + 3 + e, &ncols, &cj, &vj));
-    }
-    torque_rows_[l].clear();
-    for (size_t i = 0; i < cols.size(); ++i) {
-      const PetscInt own = cols[i] - (kRodNodeDof * l + 3);
-      const Eigen::Vector4d dR =
-          own >= 0 && own < 4 ? Eigen::Vector4d(rows[i] - C.col(own)) : rows[i];
-      torque_rows_[l].push_back({cols[i], B_plus * dR});
+    for (size_t i = 0; i < out.size(); ++i) {
+      Eigen::Matrix<double, 4, kRodNodeDof> dR = J_l[i].bottomRows<4>();
+      if (out[i].node == l) dR.rightCols<4>() -= C;
+      out[i].S.bottomRows<3>() = B_plus * dR;
     }
   }
   PetscFunctionReturn(0);
 }
 
 // The rows of q_k of the Jacobian of q_k' += R(M_rot(X_k - X_l) n_l, q_k), subtracted (R is
-// linear in both), with d n_l / d Y from TorqueRows.
+// linear in both), with d n_l / d Y from source_rows_.
 void ImplicitSplit::AddOwnRotationRows(int k, int l) {
   const Eigen::Vector3d &n = own_n_[l];
   // G: d R(omega, q_k) / d omega; H: d R(omega_kl, q) / d q at q_k.
@@ -302,19 +311,13 @@ void ImplicitSplit::AddOwnRotationRows(int k, int l) {
     H.col(c) = QuaternionRate(omega, Eigen::Quaterniond(e[0], e[1], e[2], e[3]));
   }
   const Eigen::Matrix<double, 4, 3> GM = G * M;
-  for (const auto &[col, dn] : torque_rows_[l]) {
-    const Eigen::Vector4d v = GM * dn;
-    for (int c = 0; c < 4; ++c) jacobian_rows_.Add(3 + c, col, -v[c]);
-  }
+  for (const SourceRows &r : source_rows_[l])
+    jacobian_rows_.Block(r.node).bottomRows<4>() -= GM * r.S.bottomRows<3>();
   // The near field's own dependence on X_k - X_l, and q_k's.
   const Eigen::Matrix<double, 4, 3> GD = G * rotation_.Derivative(dX, n);
-  for (int c = 0; c < 4; ++c) {
-    for (int d = 0; d < 3; ++d) {
-      jacobian_rows_.Add(3 + c, kRodNodeDof * k + d, -GD(c, d));
-      jacobian_rows_.Add(3 + c, kRodNodeDof * l + d, GD(c, d));
-    }
-    for (int d = 0; d < 4; ++d) jacobian_rows_.Add(3 + c, kRodNodeDof * k + 3 + d, -H(c, d));
-  }
+  jacobian_rows_.Block(k).block<4, 3>(3, 0) -= GD;
+  jacobian_rows_.Block(l).block<4, 3>(3, 0) += GD;
+  jacobian_rows_.Block(k).block<4, 4>(3, 3) -= H;
 }
 
 void ImplicitSplit::AddOwnNearField(std::vector<Eigen::Vector3d> &V) {
@@ -323,31 +326,17 @@ void ImplicitSplit::AddOwnNearField(std::vector<Eigen::Vector3d> &V) {
     V[k] += near_field_.Matrix(contact_X_[k] - contact_X_[l]) * own_f_[l];
 }
 
-// The rows of X_k of the Jacobian of V_k += M_nf(X_k - X_l) f_l, subtracted. The rate of a node
-// that is not a motor node is f (1/(zeta_t ds) + m_t) (LocalDragRates), so J's rows of X_l are
-// that factor times d f_l / d Y.
-PetscErrorCode ImplicitSplit::AddOwnNearFieldRows(Mat J, int k, int l) {
-  PetscFunctionBeginUser;
-  const double factor = 1 / (drag_.zeta_t * rods_->rods[rods_->RodOf(l)].ds) + drag_.mobility_t;
+// The rows of X_k of the Jacobian of V_k += M_nf(X_k - X_l) f_l, subtracted, with d f_l / d Y
+// from source_rows_.
+void ImplicitSplit::AddOwnNearFieldRows(int k, int l) {
   const Eigen::Vector3d dX = contact_X_[k] - contact_X_[l];
-  const Eigen::Matrix3d M = near_field_.Matrix(dX) / factor;
-  for (int e = 0; e < 3; ++e) {
-    PetscInt ncols;
-    const PetscInt *cj;
-    const PetscScalar *vj;
-    PetscCall(MatGetRow(J, kRodNodeDof * l + e, &ncols, &cj, &vj));
-    for (PetscInt i = 0; i < ncols; ++i)
-      for (int c = 0; c < 3; ++c) jacobian_rows_.Add(c, cj[i], -M(c, e) * vj[i]);
-    PetscCall(MatRestoreRow(J, kRodNodeDof * l + e, &ncols, &cj, &vj));
-  }
+  const Eigen::Matrix3d M = near_field_.Matrix(dX);
+  for (const SourceRows &r : source_rows_[l])
+    jacobian_rows_.Block(r.node).topRows<3>() -= M * r.S.topRows<3>();
   // The near field's own dependence on X_k - X_l.
   const Eigen::Matrix3d D = near_field_.Derivative(dX, own_f_[l]);
-  for (int c = 0; c < 3; ++c)
-    for (int d = 0; d < 3; ++d) {
-      jacobian_rows_.Add(c, kRodNodeDof * k + d, -D(c, d));
-      jacobian_rows_.Add(c, kRodNodeDof * l + d, D(c, d));
-    }
-  PetscFunctionReturn(0);
+  jacobian_rows_.Block(k).topLeftCorner<3, 3>() -= D;
+  jacobian_rows_.Block(l).topLeftCorner<3, 3>() += D;
 }
 
 // F(t, Y, Ydot) = Ydot - L(t, Y).
@@ -372,6 +361,17 @@ PetscErrorCode ImplicitSplit::IJacobian(TS ts, PetscReal t, Vec Y, Vec, PetscRea
       split->params_.contact_mobility == CONTACT_MOBILITY_NEAR_FIELD_ALL)
     split->GatherOwnLoads();
   PetscCall(split->AssembleJacobian(shift, J, B));
+  // B's pattern changes with the contacts, which a BAIJ matrix's nonzero state does not tell
+  // the factorization, and a numeric refactorization rounds differently from a first one (a
+  // restart would not continue bit for bit): so LU starts afresh (ordering and symbolic
+  // factorization of the graph of nodes, ~0.1 ms with rods in contact at 64^3).
+  SNES snes;
+  KSP ksp;
+  PC pc;
+  PetscCall(TSGetSNES(ts, &snes));
+  PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(KSPGetPC(ksp, &pc));
+  PetscCall(PCReset(pc));
   if (A != B) {
     PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
@@ -385,7 +385,7 @@ PetscErrorCode ImplicitSplit::AssembleJacobian(PetscReal shift, Mat J, Mat B) {
   std::stable_sort(blocks_.begin(), blocks_.end(), by_row);
   std::stable_sort(own_pairs_.begin(), own_pairs_.end(),
                    [](const auto &a, const auto &b) { return a.first < b.first; });
-  if (rotation_.radius > 0) PetscCall(TorqueRows(J));
+  if (!own_pairs_.empty()) PetscCall(SourceRowsOf(J));
   const PetscInt nodes = rods_->NumNodes();
   jacobian_rows_.Begin(nodes);
   size_t b = 0, p = 0;
@@ -407,7 +407,7 @@ PetscErrorCode ImplicitSplit::AssembleJacobian(PetscReal shift, Mat J, Mat B) {
           jacobian_rows_.Add(c, kRodNodeDof * blocks_[b].l + d, blocks_[b].dfdx(c, d));
     for (; p < own_pairs_.size() && own_pairs_[p].first == k; ++p)
       if (!rods_->IsMotorNode(k)) {
-        PetscCall(AddOwnNearFieldRows(J, k, own_pairs_[p].second));
+        AddOwnNearFieldRows(k, own_pairs_[p].second);
         if (rotation_.radius > 0) AddOwnRotationRows(k, own_pairs_[p].second);
       }
     jacobian_rows_.EndNode();
@@ -457,11 +457,8 @@ void ImplicitSplit::AddNearFieldBlocks(PetscReal t) {
 }
 
 void NodeRows::Begin(PetscInt nodes) {
-  const PetscInt n = kRodNodeDof * nodes;
-  if (n != n_) {
-    n_ = n;
-    sum_.assign((size_t)kRodNodeDof * n, 0);
-    mark_.assign((size_t)kRodNodeDof * n, 0);
+  if ((PetscInt)node_mark_.size() != nodes) {
+    sum_.assign((size_t)kBlock * nodes, 0);
     node_mark_.assign(nodes, 0);
     stamp_ = 0;
   }
@@ -476,33 +473,18 @@ void NodeRows::StartNode() {
 
 void NodeRows::EndNode() {
   std::sort(touched_.begin(), touched_.end());
-  for (int c = 0; c < kRodNodeDof; ++c) {
-    for (PetscInt m : touched_)
-      for (PetscInt col = kRodNodeDof * m; col < kRodNodeDof * (m + 1); ++col) {
-        const size_t slot = (size_t)c * n_ + col;
-        if (mark_[slot] == stamp_) cols_.push_back(col), vals_.push_back(sum_[slot]);
-      }
-    row_start_.push_back((PetscInt)cols_.size());
+  for (PetscInt m : touched_) {
+    cols_.push_back(m);
+    vals_.insert(vals_.end(), &sum_[(size_t)kBlock * m], &sum_[(size_t)kBlock * (m + 1)]);
   }
+  row_start_.push_back((PetscInt)cols_.size());
 }
 
 PetscErrorCode NodeRows::SetInto(Mat B) {
-  PetscObjectState state;
   PetscFunctionBeginUser;
-  PetscCall(MatGetNonzeroState(B, &state));
-  if (B == last_ && state == last_state_ && row_start_ == last_row_start_ && cols_ == last_cols_) {
-    // B's arrays are these rows' (MatSeqAIJSetPreallocationCSR below set them).
-    PetscScalar *a;
-    PetscCall(MatSeqAIJGetArrayWrite(B, &a));
-    std::copy(vals_.begin(), vals_.end(), a);
-    PetscCall(MatSeqAIJRestoreArrayWrite(B, &a));
-  } else {
-    last_ = nullptr; // until B holds the pattern
-    PetscCall(MatSeqAIJSetPreallocationCSR(B, row_start_.data(), cols_.data(), vals_.data()));
-    PetscCall(MatGetNonzeroState(B, &last_state_));
-    last_ = B;
-    last_row_start_.swap(row_start_), last_cols_.swap(cols_);
-  }
+  PetscCall(MatSetOption(B, MAT_ROW_ORIENTED, PETSC_FALSE)); // whole blocks, by columns
+  PetscCall(
+      MatSeqBAIJSetPreallocationCSR(B, kRodNodeDof, row_start_.data(), cols_.data(), vals_.data()));
   PetscFunctionReturn(0);
 }
 

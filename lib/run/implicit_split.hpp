@@ -42,12 +42,13 @@ struct SplitParams {
 // Reads -ib_local_mobility_scale (> 0), -ib_contact_mobility and -ib_contact_near_field_torques.
 PetscErrorCode SplitParamsFromOptions(MPI_Comm comm, SplitParams &params);
 
-// A matrix assembled a node's rows at a time: each row's entries are summed in a dense
-// accumulator and set once, in column order. (MatSetValues into a row that grows moves the
-// row's tail for each new entry, and in a bundle a position row holds ~100 entries: the
-// stencils of the other rod's nodes nearby.) The matrix keeps its pattern when the rows give
-// the same one again, so that LU reuses its symbolic factorization; pattern and values depend
-// on the rows alone.
+// A matrix of 7 x 7 blocks (SeqBAIJ, a block a pair of nodes) assembled a node's rows at a
+// time: each row's entries are summed in a dense accumulator and set once, a block for each
+// node the rows touch, in column order. (MatSetValues into a row that grows moves the row's
+// tail for each new entry, and in a bundle a position row holds ~100 entries: the stencils of
+// the other rod's nodes nearby. Blocks make LU's ordering and symbolic factorization work on
+// nodes, not unknowns, and its numeric one on dense blocks.) Pattern and values depend on the
+// rows alone.
 class NodeRows {
 public:
   void Begin(PetscInt nodes);
@@ -55,27 +56,28 @@ public:
   void StartNode();
   // Adds v at (kRodNodeDof k + c, col) of the node k started.
   void Add(int c, PetscInt col, PetscScalar v) {
-    const size_t slot = (size_t)c * n_ + col;
-    if (mark_[slot] == stamp_) {
-      sum_[slot] += v;
-      return;
+    Block(col / kRodNodeDof)(c, col % kRodNodeDof) += v;
+  }
+  // The block of the rows of the node k started and the columns of node m, to add to.
+  Eigen::Map<Eigen::Matrix<PetscScalar, kRodNodeDof, kRodNodeDof>> Block(PetscInt m) {
+    if (node_mark_[m] != stamp_) {
+      node_mark_[m] = stamp_, touched_.push_back(m);
+      std::fill_n(&sum_[(size_t)kBlock * m], kBlock, 0.0);
     }
-    mark_[slot] = stamp_, sum_[slot] = v;
-    const PetscInt m = col / kRodNodeDof;
-    if (node_mark_[m] != stamp_) node_mark_[m] = stamp_, touched_.push_back(m);
+    return Eigen::Map<Eigen::Matrix<PetscScalar, kRodNodeDof, kRodNodeDof>>(
+        &sum_[(size_t)kBlock * m]);
   }
   void EndNode();
-  // B holds the rows added since Begin, assembled.
+  // B (MATSEQBAIJ, block size kRodNodeDof) holds the rows added since Begin, assembled, and
+  // their pattern.
   PetscErrorCode SetInto(Mat B);
 
 private:
-  PetscInt n_ = 0;
+  static constexpr int kBlock = kRodNodeDof * kRodNodeDof;
   long stamp_ = 0;
-  std::vector<PetscScalar> sum_, vals_;
-  std::vector<long> mark_, node_mark_;
-  std::vector<PetscInt> touched_, row_start_, cols_, last_row_start_, last_cols_;
-  Mat last_ = nullptr;              // the matrix the last pattern was set into
-  PetscObjectState last_state_ = 0; // and its nonzero state then
+  std::vector<PetscScalar> sum_, vals_; // blocks by columns (B is set MAT_ROW_ORIENTED false)
+  std::vector<long> node_mark_;
+  std::vector<PetscInt> touched_, row_start_, cols_;
 };
 
 class ImplicitSplit {
@@ -106,17 +108,24 @@ private:
   // Under CONTACT_MOBILITY_NEAR_FIELD_ALL: the pairs (k, l) of nodes of different rods within
   // the near field's reach (a cell list), l not a motor node, in own_pairs_; V_k += M_nf(X_k - X_l)
   // f_l of the rods' own loads f (local_loads_) for each, and B -= its Jacobian, d f_l / d Y taken
-  // from the rows of l in J, the coloring's Jacobian of the local rate.
+  // once per source l from its rows in J, the coloring's Jacobian of the local rate
+  // (SourceRowsOf).
   void FindOwnPairs();
   void GatherOwnLoads(); // own_f_, own_n_, own_q_ from local_loads_ and local_nodes_; FindOwnPairs
   void AddOwnNearField(std::vector<Eigen::Vector3d> &V);
-  PetscErrorCode AddOwnNearFieldRows(Mat J, int k, int l);
+  void AddOwnNearFieldRows(int k, int l);
   // Under near_field_torques: omega_k += M_rot(X_k - X_l) n_l of the rods' own torques n for the
   // own pairs, into the quaternion rates of L; and B -= its Jacobian, d n_l / d Y recovered
-  // once per source l from its rows of q_l in J (TorqueRows).
+  // once per source l from its rows of q_l in J (SourceRowsOf).
   void AddOwnRotation(PetscScalar *L);
-  PetscErrorCode TorqueRows(Mat J);
   void AddOwnRotationRows(int k, int l);
+  // d f_l / d Y (rows 0-2 of S) and, with near_field_torques, d n_l / d Y (rows 3-5) in the
+  // columns of one node, for every source l of the own pairs, from J.
+  struct SourceRows {
+    PetscInt node;
+    Eigen::Matrix<double, 6, kRodNodeDof> S;
+  };
+  PetscErrorCode SourceRowsOf(Mat J);
   // B = shift I - J + blocks_ - the Jacobian of the own pairs' near field.
   PetscErrorCode AssembleJacobian(PetscReal shift, Mat J, Mat B);
   void FlattenContact();
@@ -142,7 +151,7 @@ private:
   std::vector<Eigen::Vector3d> own_f_, own_n_, own_omega_;
   std::vector<Eigen::Quaterniond> own_q_;
   NearFieldMobility rotation_; // the rotational near field of a point torque (none: radius 0)
-  std::vector<std::vector<std::pair<PetscInt, Eigen::Vector3d>>> torque_rows_; // TorqueRows
+  std::vector<std::vector<SourceRows>> source_rows_; // SourceRowsOf
 };
 
 } // namespace flagella

@@ -406,16 +406,19 @@ PetscErrorCode Simulation::SetupTimeStepper() {
   PetscCall(TSSetPreStep(ts_, PreStep));
   PetscCall(TSSetPostStep(ts_, PostStep));
   PetscCall(TSMonitorSet(ts_, Monitor, this, nullptr));
-  // The linear systems of the implicit types are small and sparse (7 unknowns a node): LU of
-  // the IJacobian as the preconditioner by default, so GMRES converges in one iteration when the
-  // operator is that matrix (-pc_type chooses another; with -snes_mf_operator the operator is
-  // the whole G). Ordered by approximate minimum degree: with rods in contact the factorization
-  // is 2x faster than with nested dissection (SPEED_ACCURACY.md section 5).
+  // The linear systems of the implicit types are small and sparse (7 unknowns a node): by
+  // default solved by LU of the IJacobian, applied once, which is exact (-pc_type and -ksp_type
+  // choose others; with -snes_mf_operator the operator is the whole G, and GMRES takes the LU as
+  // its preconditioner). Ordered by approximate minimum degree: with rods in contact the
+  // factorization is 2x faster than with nested dissection (SPEED_ACCURACY.md section 5).
   SNES snes;
   KSP ksp;
   PC pc;
+  PetscBool mf_operator;
   PetscCall(TSGetSNES(ts_, &snes));
   PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(PetscOptionsHasName(nullptr, nullptr, "-snes_mf_operator", &mf_operator));
+  PetscCall(KSPSetType(ksp, mf_operator ? KSPGMRES : KSPPREONLY));
   PetscCall(KSPGetPC(ksp, &pc));
   PetscCall(PCSetType(pc, PCLU));
   PetscCall(PCFactorSetMatOrderingType(pc, MATORDERINGAMD));
