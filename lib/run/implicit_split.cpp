@@ -3,6 +3,8 @@
 
 #include "rod/rod_kernels.hpp"
 
+#include <petsc/private/petscimpl.h> // PetscObjectStateGet
+
 #include <algorithm>
 
 namespace flagella {
@@ -131,7 +133,7 @@ PetscErrorCode ImplicitSplit::ExplicitRate(TS ts, PetscReal t, Vec Y, Vec Ydot) 
   PetscReal dt;
   PetscCall(TSGetTimeStep(ts, &dt));
   PetscCall(coupling_->RHS(t, dt, Y, Ydot));
-  PetscCall(Rate(t, Y, local_rate_));
+  PetscCall(CachedRate(t, Y));
   PetscCall(VecAXPY(Ydot, -1, local_rate_));
   PetscFunctionReturn(0);
 }
@@ -341,9 +343,25 @@ void ImplicitSplit::AddOwnNearFieldRows(int k, int l) {
 
 // F(t, Y, Ydot) = Ydot - L(t, Y).
 PetscErrorCode ImplicitSplit::IFunction(TS, PetscReal t, Vec Y, Vec Ydot, Vec F, void *ctx) {
+  auto *split = static_cast<ImplicitSplit *>(ctx);
   PetscFunctionBeginUser;
-  PetscCall(static_cast<ImplicitSplit *>(ctx)->Rate(t, Y, F));
-  PetscCall(VecAYPX(F, -1, Ydot));
+  PetscCall(split->CachedRate(t, Y));
+  PetscCall(VecWAXPY(F, -1, split->local_rate_, Ydot));
+  PetscFunctionReturn(0);
+}
+
+// A Vec's id and state name its values (PETSc increases the state with every change).
+PetscErrorCode ImplicitSplit::CachedRate(PetscReal t, Vec Y) {
+  PetscObjectId id;
+  PetscObjectState state;
+  PetscFunctionBeginUser;
+  PetscCall(PetscObjectGetId((PetscObject)Y, &id));
+  PetscCall(PetscObjectStateGet((PetscObject)Y, &state));
+  if (rate_known_ && id == rate_id_ && state == rate_state_ && t == rate_time_)
+    PetscFunctionReturn(0);
+  rate_known_ = false;
+  PetscCall(Rate(t, Y, local_rate_));
+  rate_known_ = true, rate_id_ = id, rate_state_ = state, rate_time_ = t;
   PetscFunctionReturn(0);
 }
 

@@ -89,6 +89,9 @@ public:
                        const SplitParams &params, const LocalDrag &drag, Vec Y);
   // Ydot = G(t, Y) - L(t, Y), the explicit part (zero without a fluid).
   PetscErrorCode ExplicitRate(TS ts, PetscReal t, Vec Y, Vec Ydot);
+  // L depends on the laws' own state too (the contacts' carried forces): after that changes,
+  // the L kept for the last (t, Y) is no longer it.
+  void ForgetRate() { rate_known_ = false; }
   PetscErrorCode Destroy();
 
 private:
@@ -102,6 +105,9 @@ private:
   PetscErrorCode LocalRate(PetscReal t, Vec Y, Vec L, bool between);
   // L(t, Y) with the near field of the loads between rods.
   PetscErrorCode Rate(PetscReal t, Vec Y, Vec L);
+  // local_rate_ = L(t, Y), kept for the last (t, Y): PETSc evaluates the IFunction and the
+  // right-hand side (G - L) at the same point, one after the other.
+  PetscErrorCode CachedRate(PetscReal t, Vec Y);
   // blocks_: the 3 x 3 blocks of -dL_X/dX of the loads between rods (with the coupling only).
   PetscErrorCode CrossRodBlocks(TS ts, PetscReal t, Vec Y);
   void AddNearFieldBlocks(PetscReal t);
@@ -136,7 +142,11 @@ private:
   LocalDrag drag_;
   LocalDragProblem drag_problem_; // the Jacobian of L within each rod
   Mat jacobian_ = nullptr;        // shift I - dL/dY, with the blocks between rods
-  Vec local_rate_ = nullptr;      // L(t, Y), scratch
+  Vec local_rate_ = nullptr;      // L(t, Y) of CachedRate
+  bool rate_known_ = false;       // and the point it is of
+  PetscObjectId rate_id_ = 0;
+  PetscObjectState rate_state_ = 0;
+  PetscReal rate_time_ = 0;
   NodeRows jacobian_rows_;
   std::vector<CrossRodBlock> blocks_;
   std::vector<RodNodes> local_nodes_;

@@ -571,6 +571,7 @@ PetscErrorCode Simulation::PostStep(TS ts) {
   if (sim->fluid_ && !sim->Stopped()) {
     PetscCall(RodStateGetNodes(sim->rods_, Y, sim->nodes_));
     sim->coupling_.AcceptStep(sim->nodes_);
+    if (sim->split_) sim->split_->ForgetRate();
   }
   // Forward Euler with the fluid velocity of the step's last right-hand side.
   if (sim->markers_.Enabled() && !sim->Stopped())
