@@ -35,11 +35,14 @@ import flagella_run
 SPRING = ["-options_file", "options/pair_stepping.opts", "-ib_contact_treatment", "spring",
           "-ib_repulsion_stiffness", "{c_r}", "-ib_contact_mobility", "near_field",
           "-ib_contact_near_field_torques", "false", "-ib_contact_rtol", "0",
-          "-ib_contact_atol", "0"]
+          "-ib_contact_atol", "0", "-ib_local_mobility_scale", "2"]
 # The recommendation of the subsection before the last of SPEED_ACCURACY.md section 5
 # (pair_stepping.opts then, with -ib_contact_rtol/atol given by CONTACT_TOL).
 PREVIOUS = ["-options_file", "options/pair_stepping.opts", "-ib_contact_near_field_torques",
-            "false", "-ib_repulsion_stiffness", "1"]
+            "false", "-ib_repulsion_stiffness", "1", "-ib_local_mobility_scale", "2"]
+# The recommendation of the subsection before the last (pair_stepping.opts then, with
+# CONTACT_TOL("1.5e-4")).
+LAST = ["-options_file", "options/pair_stepping.opts", "-ib_local_mobility_scale", "2"]
 
 
 def CONTACT_TOL(tol):
@@ -65,10 +68,17 @@ VARIANTS = {
                 "the previous with the torques' near field implicit"),
     "torques_1e-4": (PREVIOUS + CONTACT_TOL("1e-4") + ["-ib_contact_near_field_torques", "true"],
                      "the previous with the torques' near field implicit, 1e-4 in contact"),
-    "torques_cr0.5": (["-options_file", "options/pair_stepping.opts"] + CONTACT_TOL("2e-4"),
-                      "the torques' near field implicit, c_r = 0.5, 2e-4 in contact"),
-    "torques_cr0.5_1e-4": (["-options_file", "options/pair_stepping.opts"] + CONTACT_TOL("1e-4"),
-                           "the torques' near field implicit, c_r = 0.5, 1e-4 in contact too"),
+    "last": (LAST + CONTACT_TOL("1.5e-4"), "the last pair_stepping.opts: 1.5e-4 in contact, "
+             "local mobility x 2"),
+    **{f"torques_cr0.5{'_' + tol if tol != '2e-4' else ''}": (
+        LAST + CONTACT_TOL(tol),
+        f"the torques' near field implicit, c_r = 0.5, {tol} in contact, local mobility x 2")
+       for tol in ("2e-4", "1e-4", "1.75e-4")},
+    **{f"torques_cr0.5_1.75e-4_scale{scale}": (
+        ["-options_file", "options/pair_stepping.opts", "-ib_local_mobility_scale", scale] +
+        CONTACT_TOL("1.75e-4"),
+        f"the torques' near field implicit, c_r = 0.5, 1.75e-4 in contact, local mobility x {scale}")
+       for scale in ("2.05", "2.1", "2.3", "2.5")},
     "spring": (SPRING, "spring: pair_stepping.opts with eq. 28's spring, near field of the "
                "repulsion only"),
     "dsp_2e-4": (SPRING + ["-ts_rtol", "2e-4", "-ts_atol", "2e-4"], "spring, tolerances 2e-4"),
