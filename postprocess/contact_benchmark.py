@@ -36,12 +36,12 @@ SPRING = ["-options_file", "options/pair_stepping.opts", "-ib_contact_treatment"
           "-ib_repulsion_stiffness", "{c_r}", "-ib_contact_mobility", "near_field",
           "-ib_contact_near_field_torques", "false", "-ib_contact_rtol", "0",
           "-ib_contact_atol", "0", "-ib_local_mobility_scale", "2"]
-# The recommendation of the subsection before the last of SPEED_ACCURACY.md section 5
+# The recommendation of SPEED_ACCURACY.md section 5, "A looser tolerance for steps in contact"
 # (pair_stepping.opts then, with -ib_contact_rtol/atol given by CONTACT_TOL).
 PREVIOUS = ["-options_file", "options/pair_stepping.opts", "-ib_contact_near_field_torques",
             "false", "-ib_repulsion_stiffness", "1", "-ib_local_mobility_scale", "2"]
-# The recommendation of the subsection before the last (pair_stepping.opts then, with
-# CONTACT_TOL("1.5e-4")).
+# The recommendation of section 5, "The torques' near field with a softer penalty"
+# (pair_stepping.opts then, with CONTACT_TOL("1.5e-4")).
 LAST = ["-options_file", "options/pair_stepping.opts", "-ib_local_mobility_scale", "2"]
 
 

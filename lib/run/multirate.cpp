@@ -136,6 +136,7 @@ PetscErrorCode CreateFast(TS ts, Multirate *m) {
   PetscCall(TSAdaptSetType(adapt, TSADAPTNONE));
   PetscCall(TSGetSNES(m->fast, &snes));
   PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(KSPSetType(ksp, KSPPREONLY)); // LU of the system matrix, exact
   PetscCall(KSPGetPC(ksp, &pc));
   PetscCall(PCSetType(pc, PCLU));
   PetscCall(PCFactorSetMatOrderingType(pc, MATORDERINGAMD));

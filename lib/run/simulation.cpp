@@ -409,16 +409,18 @@ PetscErrorCode Simulation::SetupTimeStepper() {
   // The linear systems of the implicit types are small and sparse (7 unknowns a node): by
   // default solved by LU of the IJacobian, applied once, which is exact (-pc_type and -ksp_type
   // choose others; with -snes_mf_operator the operator is the whole G, and GMRES takes the LU as
-  // its preconditioner). Ordered by approximate minimum degree: with rods in contact the
-  // factorization is 2x faster than with nested dissection (SPEED_ACCURACY.md section 5).
+  // its preconditioner; with -snes_mf, GMRES alone). Ordered by approximate minimum degree: with
+  // rods in contact the factorization is 9x faster than with nested dissection (2-3x with the
+  // matrix of scalars before the 7 x 7 blocks; SPEED_ACCURACY.md section 5).
   SNES snes;
   KSP ksp;
   PC pc;
-  PetscBool mf_operator;
+  PetscBool mf = PETSC_FALSE, mf_operator = PETSC_FALSE;
   PetscCall(TSGetSNES(ts_, &snes));
   PetscCall(SNESGetKSP(snes, &ksp));
-  PetscCall(PetscOptionsHasName(nullptr, nullptr, "-snes_mf_operator", &mf_operator));
-  PetscCall(KSPSetType(ksp, mf_operator ? KSPGMRES : KSPPREONLY));
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-snes_mf", &mf, nullptr));
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-snes_mf_operator", &mf_operator, nullptr));
+  PetscCall(KSPSetType(ksp, mf || mf_operator ? KSPGMRES : KSPPREONLY));
   PetscCall(KSPGetPC(ksp, &pc));
   PetscCall(PCSetType(pc, PCLU));
   PetscCall(PCFactorSetMatOrderingType(pc, MATORDERINGAMD));
