@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <map>
-#include <unordered_map>
 
 namespace flagella {
 
@@ -85,33 +83,54 @@ void NearFieldJacobian(const NearFieldMobility &m, const std::vector<Eigen::Vect
                        const std::vector<Eigen::Vector3d> &f,
                        const std::vector<CrossRodBlock> &dfdx, std::vector<CrossRodBlock> &blocks) {
   blocks.clear();
-  // One block per (k, j): the index of each in `blocks`.
-  std::unordered_map<std::int64_t, std::size_t> index;
-  const auto add = [&](int k, int j, const Eigen::Matrix3d &value) {
-    const auto [it, added] =
-        index.try_emplace((std::int64_t)k * (std::int64_t)X.size() + j, blocks.size());
-    if (added)
-      blocks.push_back({k, j, value});
-    else
-      blocks[it->second].dfdx += value;
+  // The sources: each l with its partners' blocks d f_l / d X_j (a run of `order`) and its
+  // self block.
+  std::vector<int> order(dfdx.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = (int)i;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return dfdx[a].k < dfdx[b].k; });
+  struct Source {
+    int l;
+    size_t begin, end;
+    Eigen::Matrix3d self;
   };
-  // Per source l: d f_l / d X_j for its partners j, and its self block.
-  std::map<int, std::vector<const CrossRodBlock *>> partners;
-  for (const CrossRodBlock &b : dfdx) partners[b.k].push_back(&b);
-  for (const auto &[l, list] : partners) {
-    Eigen::Matrix3d self = Eigen::Matrix3d::Zero();
-    for (const CrossRodBlock *b : list) self -= b->dfdx;
-    ForEachNear(m.radius, X, l, [&](int k) {
+  std::vector<Source> sources;
+  for (size_t i = 0; i < order.size();) {
+    Source src{dfdx[order[i]].k, i, i, Eigen::Matrix3d::Zero()};
+    for (; i < order.size() && dfdx[order[i]].k == src.l; ++i) src.self -= dfdx[order[i]].dfdx;
+    src.end = i;
+    sources.push_back(src);
+  }
+  // The (node k, source) pairs within reach, by k; then each row k's blocks, one per column j
+  // (slot[j]: its index in `blocks` while row k is built).
+  std::vector<std::pair<int, int>> near;
+  for (int s = 0; s < (int)sources.size(); ++s)
+    ForEachNear(m.radius, X, sources[s].l, [&](int k) { near.push_back({k, s}); });
+  std::sort(near.begin(), near.end());
+  std::vector<std::int64_t> slot(X.size(), -1);
+  for (size_t i = 0; i < near.size();) {
+    const int k = near[i].first;
+    const size_t row = blocks.size();
+    const auto add = [&](int j, const Eigen::Matrix3d &value) {
+      if (slot[j] >= (std::int64_t)row) {
+        blocks[slot[j]].dfdx += value;
+        return;
+      }
+      slot[j] = (std::int64_t)blocks.size();
+      blocks.push_back({k, j, value});
+    };
+    for (; i < near.size() && near[i].first == k; ++i) {
+      const Source &src = sources[near[i].second];
+      const int l = src.l;
       const Eigen::Vector3d r = X[k] - X[l];
       const Eigen::Matrix3d M = m.Matrix(r);
-      for (const CrossRodBlock *b : list) add(k, b->l, M * b->dfdx);
-      add(k, l, M * self);
+      for (size_t o = src.begin; o < src.end; ++o) add(dfdx[order[o]].l, M * dfdx[order[o]].dfdx);
+      add(l, M * src.self);
       if (k != l) {
         const Eigen::Matrix3d D = m.Derivative(r, f[l]);
-        add(k, k, D);
-        add(k, l, -D);
+        add(k, D);
+        add(l, -D);
       }
-    });
+    }
   }
 }
 

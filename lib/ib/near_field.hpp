@@ -49,7 +49,7 @@ void AddNearFieldVelocities(const NearFieldMobility &m, const std::vector<Eigen:
 
 // The blocks d V_k / d X_j of the near-field velocity of forces f whose Jacobian between nodes
 // is `dfdx` (d f_k / d X_l for l != k; the self blocks are minus their row sums, as for the
-// repulsion). The sources are the nodes that appear in dfdx. One block per (k, j).
+// repulsion). The sources are the nodes that appear in dfdx. One block per (k, j), by k.
 void NearFieldJacobian(const NearFieldMobility &m, const std::vector<Eigen::Vector3d> &X,
                        const std::vector<Eigen::Vector3d> &f,
                        const std::vector<CrossRodBlock> &dfdx, std::vector<CrossRodBlock> &blocks);
