@@ -142,9 +142,6 @@ PetscErrorCode Run(PetscInt iterations, PetscReal eps, const std::vector<PetscRe
   for (PetscReal dt : stage_dt) {
     const PetscReal shift = 1 / (gamma * dt);
     PetscCall(TSComputeIJacobian(ts, t, Y, zero, shift, A, B, PETSC_TRUE));
-    // The pattern may differ from the last dt's (pairs about to close), which the block
-    // matrix's nonzero state does not tell LU: factor afresh (as ImplicitSplit::IJacobian).
-    PetscCall(KSPReset(ksp));
     PetscCall(KSPSetOperators(ksp, A, B));
     const auto stage = [&](Vec x, Vec y) -> PetscErrorCode {
       PetscFunctionBeginUser;

@@ -3,6 +3,7 @@
 
 #include "rod/rod_kernels.hpp"
 
+#include <petsc/private/matimpl.h>   // Mat::nonzerostate
 #include <petsc/private/petscimpl.h> // PetscObjectStateGet
 
 #include <algorithm>
@@ -379,17 +380,6 @@ PetscErrorCode ImplicitSplit::IJacobian(TS ts, PetscReal t, Vec Y, Vec, PetscRea
       split->params_.contact_mobility == CONTACT_MOBILITY_NEAR_FIELD_ALL)
     split->GatherOwnLoads();
   PetscCall(split->AssembleJacobian(shift, J, B));
-  // B's pattern changes with the contacts, which a BAIJ matrix's nonzero state does not tell
-  // the factorization, and a numeric refactorization rounds differently from a first one (a
-  // restart would not continue bit for bit): so LU starts afresh (ordering and symbolic
-  // factorization of the graph of nodes, ~0.1 ms with rods in contact at 64^3).
-  SNES snes;
-  KSP ksp;
-  PC pc;
-  PetscCall(TSGetSNES(ts, &snes));
-  PetscCall(SNESGetKSP(snes, &ksp));
-  PetscCall(KSPGetPC(ksp, &pc));
-  PetscCall(PCReset(pc));
   if (A != B) {
     PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
@@ -503,6 +493,12 @@ PetscErrorCode NodeRows::SetInto(Mat B) {
   PetscCall(MatSetOption(B, MAT_ROW_ORIENTED, PETSC_FALSE)); // whole blocks, by columns
   PetscCall(
       MatSeqBAIJSetPreallocationCSR(B, kRodNodeDof, row_start_.data(), cols_.data(), vals_.data()));
+  // The pattern changes with the contacts, which a BAIJ matrix's preallocation does not record
+  // in its nonzero state, and a numeric refactorization rounds differently from a first one (a
+  // restart would not continue bit for bit): a new nonzero state makes every LU of B start
+  // afresh (ordering and symbolic factorization of the graph of nodes, ~0.1 ms with rods in
+  // contact at 64^3).
+  ++B->nonzerostate;
   PetscFunctionReturn(0);
 }
 
